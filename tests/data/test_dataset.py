@@ -1,0 +1,54 @@
+"""The loader of expert steps, and the MovingAI export/import of a split."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tokf.data.dataset import actions_between, case_steps, load_split
+from tokf.data.export import export_movingai, import_movingai
+from tokf.world import Simulator, communication_graph, field_of_view
+
+
+def test_actions_between_known_moves():
+    before = np.array([[5, 5], [5, 5], [5, 5], [5, 5], [5, 5]])
+    after = np.array([[4, 5], [5, 4], [6, 5], [5, 6], [5, 5]])
+    assert actions_between(before, after).tolist() == [0, 1, 2, 3, 4]
+
+
+def test_expert_actions_replay_the_expert_plan(smoke_dataset):
+    cases = load_split(smoke_dataset, "train")
+    for case in range(len(cases)):
+        steps = case_steps(cases, case)
+        simulator = Simulator(cases.obstacles(case), cases.starts[case], cases.goals[case])
+        for t in range(len(steps)):
+            executed = simulator.step(steps.actions[t][None])
+            assert np.array_equal(executed[0], steps.actions[t])  # nothing to shield
+        assert np.array_equal(simulator.trajectory()[:, 0], cases.joint_path(case))
+        assert simulator.on_goal().all() and simulator.shielded_moves.sum() == 0
+
+
+def test_steps_match_the_world_at_every_step(smoke_dataset):
+    cases = load_split(smoke_dataset, "valid")
+    steps = case_steps(cases, 0, obs_radius=4, comm_radius=5.0)
+    path = cases.joint_path(0)
+    assert steps.observations.shape == (cases.makespan[0], cases.num_agents, 3, 9, 9)
+    for t in (0, len(steps) // 2, len(steps) - 1):
+        expected_fov = field_of_view(cases.obstacles(0), path[t][None], cases.goals[0][None], 4)
+        assert np.array_equal(steps.observations[t], expected_fov[0])
+        graph = steps.step_graph(t)
+        expected = communication_graph(path[t], cases.goals[0], 5.0)
+        assert np.array_equal(graph.edge_index, expected.edge_index)
+        assert np.array_equal(graph.towards, expected.towards)
+        assert np.array_equal(graph.displacement, expected.displacement)
+
+
+def test_movingai_export_round_trip(smoke_dataset, tmp_path):
+    out = export_movingai(smoke_dataset, tmp_path / "movingai", splits=["test"])
+    instances = import_movingai(str(out / "test" / "*.scen"))
+    cases = load_split(smoke_dataset, "test")
+    assert len(instances) == len(cases)
+    for case, instance in enumerate(instances):
+        assert instance.name == cases.case_id(case)
+        assert np.array_equal(instance.grid.obstacles, cases.obstacles(case))
+        assert np.array_equal(instance.starts, cases.starts[case])
+        assert np.array_equal(instance.goals, cases.goals[case])

@@ -1,0 +1,140 @@
+"""Dataset generation: determinism across workers, resumability, kill safety, validity."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+from conftest import data_config
+
+from tokf.data.dataset import load_split, read_manifest
+from tokf.data.generate import DatasetMismatchError, generate_dataset
+from tokf.data.shards import read_npz, sha256_of, write_npz
+from tokf.data.spec import DatasetSpec, DatasetSpecError
+from tokf.world import check_paths
+
+
+def tiny_spec(**changes) -> DatasetSpec:
+    config = data_config("smoke")
+    config.update(changes)
+    return DatasetSpec.from_dict(config)
+
+
+def shard_hashes(folder) -> dict[str, str]:
+    return {s["file"]: s["sha256"] for s in read_manifest(folder)["shards"]}
+
+
+def test_write_npz_is_byte_reproducible(tmp_path):
+    arrays = {"b": np.arange(5), "a": np.ones((2, 3), dtype=bool)}
+    first = write_npz(tmp_path / "one.npz", arrays)
+    second = write_npz(tmp_path / "two.npz", dict(reversed(list(arrays.items()))))
+    assert first == second == sha256_of(tmp_path / "one.npz")
+    loaded = read_npz(tmp_path / "one.npz")
+    assert np.array_equal(loaded["b"], arrays["b"]) and loaded["a"].dtype == bool
+
+
+def test_configs_compose_into_valid_specs():
+    for name in ("paper", "cpu", "smoke", "gen_agents", "gen_size"):
+        spec = DatasetSpec.from_dict(data_config(name))
+        assert spec.name == name
+    paper = DatasetSpec.from_dict(data_config("paper"))
+    assert [(s.name, s.num_maps) for s in paper.splits] == [
+        ("train", 420),
+        ("valid", 90),
+        ("test", 90),
+    ]
+    assert sum(s.num_cases for s in paper.splits) == 30_000
+    assert len(paper.shards()) == 60
+    gen = DatasetSpec.from_dict(data_config("gen_agents"))
+    assert [s.num_agents for s in gen.splits] == [20, 30, 40, 50, 60]
+    sizes = DatasetSpec.from_dict(data_config("gen_size"))
+    assert [s.height for s in sizes.splits] == [10, 15, 20, 25, 30]
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"colour": "red"}, "unknown keys ['colour']"),
+        ({"splits": {"train": {"num_map": 3}}}, "split 'train' has unknown keys ['num_map']"),
+        ({"splits": {"train": {}}}, "split 'train' has no num_maps"),
+        ({"num_agents": 300}, "do not fit"),
+        ({"solver": {"name": "astar"}}, "solver.name must be cbs or ecbs"),
+    ],
+)
+def test_bad_configs_name_the_problem(change, message):
+    with pytest.raises(DatasetSpecError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        tiny_spec(**change)
+
+
+def test_cases_are_valid_and_optimal(smoke_dataset):
+    manifest = read_manifest(smoke_dataset)
+    assert manifest["complete"] and manifest["missing_shards"] == []
+    assert manifest["solver_stats"]["cases"] == 12
+    for split, expected in (("train", 6), ("valid", 3), ("test", 3)):
+        cases = load_split(smoke_dataset, split)
+        assert len(cases) == expected == manifest["splits"][split]["cases"]
+        for case in range(len(cases)):
+            instance = cases.instance(case)
+            assert cases.solver_name(case) == "cbs" and cases.optimal[case]
+            paths = [cases.joint_path(case)[:, agent] for agent in range(cases.num_agents)]
+            assert (
+                check_paths(instance.grid.obstacles, instance.starts, instance.goals, paths) == []
+            )
+            assert cases.sum_of_costs[case] >= instance.lower_bounds().sum()
+    # Splits are by map: no map appears in two splits.
+    maps = {
+        split: {m.tobytes() for m in load_split(smoke_dataset, split).maps}
+        for split in ("train", "valid", "test")
+    }
+    assert not (maps["train"] & maps["test"]) and not (maps["train"] & maps["valid"])
+
+
+def test_same_seed_same_bytes_on_any_number_of_workers(smoke_dataset, tmp_path):
+    spec = tiny_spec()
+    generate_dataset(spec, tmp_path / "two", num_workers=2, progress=False)
+    assert shard_hashes(tmp_path / "two") == shard_hashes(smoke_dataset)
+    other_seed = DatasetSpec.from_dict(data_config("smoke"), seed=1)
+    generate_dataset(other_seed, tmp_path / "seed1", num_workers=1, progress=False)
+    assert set(shard_hashes(tmp_path / "seed1").values()).isdisjoint(
+        shard_hashes(smoke_dataset).values()
+    )
+
+
+def test_rerun_skips_finished_shards_and_redoes_missing_ones(tmp_path):
+    spec = tiny_spec()
+    out = tmp_path / "data"
+    generate_dataset(spec, out, num_workers=1, progress=False)
+    before = shard_hashes(out)
+    kept, removed = out / "train/shard-00000.npz", out / "valid/shard-00002.npz"
+    os.utime(kept, (1, 1))  # an old mtime: a rewrite would change it
+    removed.unlink()
+    (out / "valid/.shard-00002.npz.123.tmp").write_bytes(b"half a shard from a killed run")
+    assert read_manifest(out)["complete"]  # the manifest is only rewritten by a run
+    generate_dataset(spec, out, num_workers=1, progress=False)
+    assert os.stat(kept).st_mtime == 1
+    assert shard_hashes(out) == before
+
+
+def test_one_shard_at_a_time(tmp_path):
+    spec = tiny_spec()
+    out = tmp_path / "data"
+    manifest = generate_dataset(spec, out, shards=[3], progress=False)
+    assert [s["index"] for s in manifest["shards"]] == [3]
+    assert not manifest["complete"] and manifest["missing_shards"] == [0, 1, 2]
+    with pytest.raises(ValueError, match="out of range"):
+        generate_dataset(spec, out, shards=[4], progress=False)
+
+
+def test_other_config_in_the_same_folder_is_refused_untouched(smoke_dataset, tmp_path):
+    out = tmp_path / "data"
+    generate_dataset(tiny_spec(), out, shards=[0], progress=False)
+    manifest_before = (out / "manifest.json").read_text()
+    with pytest.raises(DatasetMismatchError, match="another config"):
+        generate_dataset(tiny_spec(num_agents=4), out, progress=False)
+    assert (out / "manifest.json").read_text() == manifest_before
+    assert sorted(p.name for p in out.rglob("*.npz")) == ["shard-00000.npz"]
+    assert json.loads(manifest_before)["shards"][0]["sha256"] == sha256_of(
+        out / "train/shard-00000.npz"
+    )

@@ -1,0 +1,110 @@
+"""End-to-end runs of the installed commands, as a user types them."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO, SHARED_MAPS
+
+from tokf.data.dataset import read_manifest
+from tokf.world import check_paths, read_scen
+
+BIN = Path(sys.executable).parent
+SCEN = SHARED_MAPS / "random-32-32-10-random-1.scen"
+
+
+def run(command: str, *overrides: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+    return subprocess.run(
+        [str(BIN / command), *overrides],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_generate_smoke_and_export(tmp_path):
+    out = tmp_path / "smoke"
+    result = run(
+        "tokf-generate",
+        "data=smoke",
+        f"out_dir={out}",
+        "num_workers=2",
+        "export=movingai",
+        "progress=false",
+    )
+    assert result.returncode == 0, result.stderr
+    manifest = read_manifest(out)
+    assert manifest["complete"] and manifest["seed"] == 0
+    assert len(list((out / "movingai" / "test").glob("*.scen"))) == 3
+    assert len(list((out / "movingai" / "train").glob("*.map"))) == 2
+
+
+def test_generate_multirun_one_job_per_shard(tmp_path):
+    out = tmp_path / "smoke"
+    result = run(
+        "tokf-generate",
+        "-m",
+        "data=smoke",
+        f"out_dir={out}",
+        "shard=0,3",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        "progress=false",
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
+    assert result.returncode == 0, result.stderr
+    assert (out / "train/shard-00000.npz").exists() and (out / "test/shard-00003.npz").exists()
+    assert not (out / "train/shard-00001.npz").exists()
+
+
+def test_generate_rejects_a_wrong_config_key(tmp_path):
+    result = run("tokf-generate", "data=smoke", f"out_dir={tmp_path}", "num_wrkers=2")
+    assert result.returncode != 0
+    assert "num_wrkers" in result.stderr + result.stdout
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.skipif(not SCEN.exists(), reason="needs ../shared/maps")
+def test_solve_writes_a_valid_optimal_plan(tmp_path):
+    out = tmp_path / "plan.json"
+    result = run("tokf-solve", f"scen_file={SCEN}", "num_agents=12", f"out={out}")
+    assert result.returncode == 0, result.stderr
+    plan = json.loads(out.read_text())
+    assert set(plan) >= {"paths", "sum_of_costs", "makespan", "solver", "optimal", "runtime_s"}
+    assert plan["solver"] == "cbs" and plan["optimal"] is True
+    instance = read_scen(SCEN, 12)
+    assert (
+        check_paths(instance.grid.obstacles, instance.starts, instance.goals, plan["paths"]) == []
+    )
+    assert plan["sum_of_costs"] == sum(len(p) - 1 for p in plan["paths"])
+    assert plan["makespan"] == max(len(p) - 1 for p in plan["paths"])
+
+
+@pytest.mark.skipif(not SCEN.exists(), reason="needs ../shared/maps")
+def test_solve_errors_are_one_clear_line_and_keep_the_old_output(tmp_path):
+    out = tmp_path / "plan.json"
+    out.write_text("previous result\n")
+    missing = run("tokf-solve", f"scen_file={tmp_path / 'nope.scen'}", "num_agents=3", f"out={out}")
+    assert missing.returncode == 2 and "scenario file not found" in missing.stderr
+    too_many = run("tokf-solve", f"scen_file={SCEN}", "num_agents=5000", f"out={out}")
+    assert too_many.returncode == 2 and "has only 461" in too_many.stderr
+    broken = tmp_path / "broken.scen"
+    shutil.copy(SHARED_MAPS / "random-32-32-10.map", tmp_path / "random-32-32-10.map")
+    lines = SCEN.read_text().splitlines()
+    broken.write_text("\n".join([*lines[:3], "3\trandom-32-32-10.map\t32\t32\tx", *lines[3:6]]))
+    malformed = run("tokf-solve", f"scen_file={broken}", "num_agents=4", f"out={out}")
+    assert malformed.returncode == 2 and f"{broken}:4" in malformed.stderr
+    hopeless = run(
+        "tokf-solve", f"scen_file={SCEN}", "num_agents=200", "time_limit=0.5", f"out={out}"
+    )
+    assert hopeless.returncode == 2 and "unsolved within" in hopeless.stderr
+    assert out.read_text() == "previous result\n"

@@ -1,0 +1,108 @@
+"""Hydra entry points: each composes its config and calls one library function.
+
+Errors that come from the user's input (a bad map, an unsolvable instance, a config that does
+not fit) are logged as one clear line and exit with status 2, not a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import logging
+import sys
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+log = logging.getLogger("tokf")
+CONFIG_PATH = str(Path(__file__).resolve().parent.parent / "conf")
+
+
+def _user_errors(function):
+    """Turn the library's input errors into one logged line and exit status 2."""
+
+    @functools.wraps(function)
+    def wrapper(cfg: DictConfig):
+        from tokf.data.generate import DatasetMismatchError
+        from tokf.data.spec import DatasetSpecError
+        from tokf.expert import SolverError
+        from tokf.world import InvalidInstanceError, MapFormatError
+
+        try:
+            return function(cfg)
+        except (
+            FileNotFoundError,
+            MapFormatError,
+            InvalidInstanceError,
+            SolverError,
+            DatasetSpecError,
+            DatasetMismatchError,
+            ValueError,
+        ) as error:
+            log.error("%s: %s", type(error).__name__, error)
+            sys.exit(2)
+
+    return wrapper
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="generate", version_base="1.3")
+@_user_errors
+def generate(cfg: DictConfig) -> None:
+    """``tokf-generate``: a dataset of random instances and expert solutions."""
+    from tokf.data.export import export_movingai
+    from tokf.data.generate import generate_dataset
+    from tokf.data.spec import DatasetSpec
+
+    spec = DatasetSpec.from_dict(OmegaConf.to_container(cfg.data, resolve=True), seed=cfg.seed)
+    shards = None if cfg.shard is None else [int(cfg.shard)]
+    manifest = generate_dataset(spec, cfg.out_dir, cfg.num_workers, shards, cfg.progress)
+    stats = manifest["solver_stats"]
+    log.info(
+        "%s: %d cases in %d shards; %d draws replaced after the budget, %d by fallback; "
+        "solver runtime p50 %.4f s, p99 %.4f s",
+        cfg.out_dir,
+        stats["cases"],
+        len(manifest["shards"]),
+        stats["replaced_after_budget"],
+        stats["solved_by_fallback"],
+        stats["runtime_s"]["p50"],
+        stats["runtime_s"]["p99"],
+    )
+    if cfg.export == "movingai":
+        if not manifest["complete"]:
+            log.warning("export skipped: shards %s are still missing", manifest["missing_shards"])
+        else:
+            log.info("exported MovingAI files to %s", export_movingai(cfg.out_dir))
+    elif cfg.export is not None:
+        raise ValueError(f"export must be null or movingai, got {cfg.export!r}")
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="solve", version_base="1.3")
+@_user_errors
+def solve(cfg: DictConfig) -> None:
+    """``tokf-solve``: one MovingAI instance with the expert, written as JSON."""
+    from tokf.expert import solve as solve_instance
+    from tokf.world import check_paths, read_scen
+    from tokf.world.grid import atomic_write_text
+
+    instance = read_scen(cfg.scen_file, int(cfg.num_agents), cfg.map_file)
+    solution = solve_instance(
+        instance, solver=cfg.solver, time_limit=float(cfg.time_limit), weight=float(cfg.weight)
+    )
+    problems = check_paths(instance.grid.obstacles, instance.starts, instance.goals, solution.paths)
+    if problems:  # the expert's own bug, never the user's: fail loudly
+        raise RuntimeError(f"expert returned an invalid plan: {problems[:3]}")
+    out = Path(cfg.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out, json.dumps(solution.to_json_dict()) + "\n")
+    log.info(
+        "%s with %d agents: %s sum of costs %d, makespan %d, %.3f s -> %s",
+        Path(cfg.scen_file).name,
+        instance.num_agents,
+        solution.solver,
+        solution.sum_of_costs,
+        solution.makespan,
+        solution.runtime_s,
+        out,
+    )

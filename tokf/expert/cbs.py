@@ -1,0 +1,391 @@
+"""Conflict-Based Search, optimal in sum of costs, with the CBSH / CBSH2-RTC improvements.
+
+* conflict classification with MDDs (cardinal > semi-cardinal > non-cardinal), cardinal first;
+* bypassing: a child with the parent's cost and fewer conflicts replaces the parent's path;
+* an admissible high-level heuristic from the weighted dependency graph (WDG, Li et al. 2019):
+  the edge weights are the extra cost of an optimal two-agent CBS under the node's constraints,
+  and the heuristic is an edge-weighted minimum vertex cover of that graph;
+* target reasoning (Li et al. 2021): a conflict with an agent parked at its goal splits on that
+  agent's path length (``l > t``) versus keeping the other agent off the goal from ``t`` on;
+* rectangle reasoning is not implemented (see the notes in the bench's report).
+
+The high level is best first on ``f = g + h`` (ties: fewer conflicts, then creation order), with
+``h`` computed lazily when a node is first popped, so the order is deterministic.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import logging
+import time
+
+from tokf.expert.astar import (
+    EDGE,
+    LENGTH_GT,
+    RANGE,
+    VERTEX,
+    Chain,
+    ConflictTable,
+    ConstraintTable,
+    SearchSpace,
+    build_mdd,
+    chain_serial,
+    space_time_astar,
+)
+from tokf.expert.conflicts import EDGE_C, TARGET_C, VERTEX_C, find_conflicts
+
+log = logging.getLogger(__name__)
+
+CARDINAL, SEMI_CARDINAL, NON_CARDINAL = 0, 1, 2
+
+
+class Deadline(Exception):
+    """The wall-clock time limit passed (converted to SolverTimeout by the caller)."""
+
+
+class Shared:
+    """State shared by a CBS run and its two-agent sub-searches: caches and counters."""
+
+    def __init__(self, space: SearchSpace, deadline: float) -> None:
+        self.space = space
+        self.deadline = deadline
+        self.serials = itertools.count(1)
+        self.tables: dict[tuple[int, int], ConstraintTable] = {}
+        self.mdds: dict[tuple[int, int, int], list[set[int]]] = {}
+        self.pair_weights: dict[tuple[int, int, int, int], int] = {}
+        self.low_level_calls = 0
+        self.low_level_expansions = 0
+
+    def table(self, agent: int, chain: Chain | None) -> ConstraintTable:
+        key = (agent, chain_serial(chain))
+        table = self.tables.get(key)
+        if table is None:
+            table = ConstraintTable(chain, self.space.goals[agent], self.space.num_cells)
+            self.tables[key] = table
+        return table
+
+    def mdd(self, agent: int, chain: Chain | None, cost: int) -> list[set[int]]:
+        key = (agent, chain_serial(chain), cost)
+        mdd = self.mdds.get(key)
+        if mdd is None:
+            mdd = build_mdd(self.space, agent, self.table(agent, chain), cost)
+            self.mdds[key] = mdd
+        return mdd
+
+    def plan(
+        self, agent: int, chain: Chain | None, paths: list[tuple[int, ...]], agents: list[int],
+        weight: float = 1.0,
+    ):
+        """Low-level search for ``agent``, breaking ties against the other ``agents``' paths."""
+        if time.perf_counter() > self.deadline:
+            raise Deadline
+        cat = ConflictTable([paths[a] for a in agents if a != agent], self.space.num_cells)
+        result = space_time_astar(self.space, agent, self.table(agent, chain), cat, weight)
+        self.low_level_calls += 1
+        self.low_level_expansions += result.expansions
+        return result
+
+
+class Node:
+    """A constraint-tree node: per-agent constraint chains, the paths they induce, conflicts."""
+
+    __slots__ = ("chains", "paths", "g", "h", "conflicts", "classes", "h_done", "serial", "depth")
+
+    def __init__(self, chains, paths, agents, serial, depth, h=0):
+        self.chains: list[Chain | None] = chains
+        self.paths: list[tuple[int, ...]] = paths
+        self.g = sum(len(paths[a]) - 1 for a in agents)
+        self.h = h
+        self.conflicts = find_conflicts(paths, agents)
+        self.classes: list[int] | None = None
+        self.h_done = False
+        self.serial = serial
+        self.depth = depth
+
+
+class CBSResult:
+    __slots__ = ("paths", "cost", "lower_bound", "expanded", "generated", "solved")
+
+    def __init__(self, paths, cost, lower_bound, expanded, generated, solved):
+        self.paths, self.cost, self.lower_bound = paths, cost, lower_bound
+        self.expanded, self.generated, self.solved = expanded, generated, solved
+
+
+class CBS:
+    """One CBS search over ``agents`` (all of them, or a pair for a WDG edge weight).
+
+    ``node_limit`` bounds the high-level nodes expanded; when it is reached the search returns
+    unsolved with the best lower bound it proved (the main solver turns that into a time-out).
+    """
+
+    def __init__(
+        self,
+        shared: Shared,
+        agents: list[int],
+        chains: list[Chain | None],
+        paths: list[tuple[int, ...]] | None,
+        node_limit: int | None,
+        heuristic: bool = True,
+        bypass: bool = True,
+        target_reasoning: bool = True,
+        pair_node_limit: int = 64,
+    ) -> None:
+        self.shared = shared
+        self.agents = agents
+        self.root_chains = chains
+        self.root_paths = paths
+        self.node_limit = node_limit
+        self.heuristic = heuristic
+        self.bypass = bypass
+        self.target_reasoning = target_reasoning
+        self.pair_node_limit = pair_node_limit
+        self.expanded = 0
+        self.generated = 0
+
+    # -- the search ------------------------------------------------------------------------------
+
+    def run(self) -> CBSResult:
+        shared, agents = self.shared, self.agents
+        paths = list(self.root_paths) if self.root_paths is not None else [()] * len(
+            self.root_chains)
+        if self.root_paths is None:
+            for a in agents:
+                result = shared.plan(a, self.root_chains[a], paths, agents[: agents.index(a)])
+                if result.path is None:
+                    return CBSResult(None, None, 0, 0, 0, False)
+                paths[a] = result.path
+        root = Node(list(self.root_chains), paths, agents, next(shared.serials), 0)
+        self.generated = 1
+        open_heap = [(root.g, len(root.conflicts), root.serial, root)]
+        lower_bound = root.g
+        while open_heap:
+            f, _, _, node = open_heap[0]
+            lower_bound = max(lower_bound, f)
+            if not node.conflicts:
+                return CBSResult(node.paths, node.g, node.g, self.expanded, self.generated, True)
+            if self.node_limit is not None and self.expanded >= self.node_limit:
+                break
+            if time.perf_counter() > shared.deadline:
+                raise Deadline
+            heapq.heappop(open_heap)
+            if not node.h_done:
+                if self.heuristic:
+                    node.h = max(node.h, self._wdg(node))
+                node.h_done = True
+                if node.g + node.h > f:
+                    heapq.heappush(open_heap, (node.g + node.h, len(node.conflicts), node.serial,
+                                               node))
+                    continue
+            self.expanded += 1
+            for child in self._expand(node):
+                heapq.heappush(open_heap, (child.g + child.h, len(child.conflicts), child.serial,
+                                           child))
+        return CBSResult(None, None, lower_bound, self.expanded, self.generated, False)
+
+    def _expand(self, node: Node) -> list[Node]:
+        """Split on the most promising conflict; bypass (and re-split) while that pays."""
+        shared, agents = self.shared, self.agents
+        while True:
+            if not node.conflicts:
+                # A bypass removed the last conflict: the node itself is a solution.
+                return [node]
+            if node.classes is None:
+                self._classify(node)
+            best = min(range(len(node.conflicts)),
+                       key=lambda i: (node.classes[i], node.conflicts[i][3], i))
+            conflict = node.conflicts[best]
+            children = []
+            adopted = False
+            for agent, constraint in self._branches(conflict):
+                chain = Chain(next(shared.serials), constraint, node.chains[agent])
+                result = shared.plan(agent, chain, node.paths, agents)
+                if result.path is None:
+                    continue
+                paths = list(node.paths)
+                paths[agent] = result.path
+                chains = list(node.chains)
+                chains[agent] = chain
+                child = Node(chains, paths, agents, next(shared.serials), node.depth + 1)
+                self.generated += 1
+                # Path-max: a child is at least as costly as its parent's f.
+                child.h = max(0, node.g + node.h - child.g)
+                if (self.bypass and child.g == node.g
+                        and len(child.conflicts) < len(node.conflicts)):
+                    # Bypass: the new path satisfies the parent's constraints too, at no extra
+                    # cost, with fewer conflicts; adopt it and look at the node again.
+                    node.paths = paths
+                    node.conflicts = child.conflicts
+                    node.classes = None
+                    adopted = True
+                    break
+                children.append(child)
+            if not adopted:
+                return children
+
+    def _branches(self, conflict: tuple) -> list[tuple[int, tuple]]:
+        kind, a1, a2, t, x, y = conflict
+        if kind == VERTEX_C:
+            return [(a1, (VERTEX, x, t)), (a2, (VERTEX, x, t))]
+        if kind == EDGE_C:
+            return [(a1, (EDGE, x, y, t)), (a2, (EDGE, y, x, t))]
+        if self.target_reasoning:
+            # a1 sits on its goal x from its arrival on. Either it arrives for good after t,
+            # or it is there at every time >= t and a2 must keep off x from t on.
+            return [(a1, (LENGTH_GT, t)), (a2, (RANGE, x, t))]
+        return [(a1, (VERTEX, x, t)), (a2, (VERTEX, x, t))]
+
+    # -- conflict classification -----------------------------------------------------------------
+
+    def _classify(self, node: Node) -> None:
+        shared = self.shared
+        classes = []
+        for kind, a1, a2, t, x, y in node.conflicts:
+            c1 = len(node.paths[a1]) - 1
+            c2 = len(node.paths[a2]) - 1
+            if kind == TARGET_C:
+                if self.target_reasoning:
+                    # l1 > t always costs a1 more (it arrived at or before t).
+                    first = True
+                    mdd2 = shared.mdd(a2, node.chains[a2], c2)
+                    second = t <= c2 and mdd2[t] == {x}
+                else:
+                    first = False
+                    second = False
+            elif kind == VERTEX_C:
+                mdd1 = shared.mdd(a1, node.chains[a1], c1)
+                mdd2 = shared.mdd(a2, node.chains[a2], c2)
+                first = mdd1[t] == {x}
+                second = mdd2[t] == {x}
+            else:
+                mdd1 = shared.mdd(a1, node.chains[a1], c1)
+                mdd2 = shared.mdd(a2, node.chains[a2], c2)
+                first = mdd1[t - 1] == {x} and mdd1[t] == {y}
+                second = mdd2[t - 1] == {y} and mdd2[t] == {x}
+            classes.append(CARDINAL if first and second else
+                           SEMI_CARDINAL if first or second else NON_CARDINAL)
+        node.classes = classes
+
+    # -- the WDG heuristic -----------------------------------------------------------------------
+
+    def _wdg(self, node: Node) -> int:
+        shared = self.shared
+        pairs = sorted({(min(c[1], c[2]), max(c[1], c[2])) for c in node.conflicts})
+        weights: dict[tuple[int, int], int] = {}
+        for i, j in pairs:
+            key = (i, j, chain_serial(node.chains[i]), chain_serial(node.chains[j]))
+            w = shared.pair_weights.get(key)
+            if w is None:
+                w = self._pair_weight(node, i, j)
+                shared.pair_weights[key] = w
+            if w > 0:
+                weights[(i, j)] = w
+        return min_weight_vertex_cover(weights)
+
+    def _pair_weight(self, node: Node, i: int, j: int) -> int:
+        """Extra cost of the optimal two-agent plan for ``i`` and ``j`` under node's constraints."""
+        sub = CBS(self.shared, [i, j], node.chains, node.paths, self.pair_node_limit,
+                  heuristic=False, bypass=self.bypass, target_reasoning=self.target_reasoning)
+        result = sub.run()
+        base = len(node.paths[i]) + len(node.paths[j]) - 2
+        if result.solved:
+            return result.cost - base
+        return max(0, result.lower_bound - base)
+
+
+def min_weight_vertex_cover(weights: dict[tuple[int, int], int], exact_size: int = 10) -> int:
+    """Minimum of ``sum x_v`` with ``x_u + x_v >= w_uv`` (per connected component).
+
+    Exact branch and bound on components of up to ``exact_size`` vertices; on bigger ones the
+    weight of a greedy matching (disjoint edges need disjoint covers), which is still admissible.
+    """
+    if not weights:
+        return 0
+    adjacency: dict[int, dict[int, int]] = {}
+    for (u, v), w in sorted(weights.items()):
+        adjacency.setdefault(u, {})[v] = w
+        adjacency.setdefault(v, {})[u] = w
+    seen: set[int] = set()
+    total = 0
+    for root in sorted(adjacency):
+        if root in seen:
+            continue
+        component = []
+        stack = [root]
+        seen.add(root)
+        while stack:
+            u = stack.pop()
+            component.append(u)
+            for v in sorted(adjacency[u]):
+                if v not in seen:
+                    seen.add(v)
+                    stack.append(v)
+        if len(component) == 1:
+            continue
+        members = set(component)
+        edges = {(u, v): w for (u, v), w in weights.items() if u in members}
+        if len(component) <= exact_size:
+            total += _exact_cover(sorted(component), adjacency)
+        else:
+            total += _greedy_matching(edges)
+    return total
+
+
+def _greedy_matching(edges: dict[tuple[int, int], int]) -> int:
+    used: set[int] = set()
+    total = 0
+    for (u, v), w in sorted(edges.items(), key=lambda item: (-item[1], item[0])):
+        if u not in used and v not in used:
+            used.add(u)
+            used.add(v)
+            total += w
+    return total
+
+
+def _exact_cover(component: list[int], adjacency: dict[int, dict[int, int]]) -> int:
+    order = sorted(component, key=lambda u: (-len(adjacency[u]), u))
+    position = {u: k for k, u in enumerate(order)}
+    value = dict.fromkeys(order, 0)
+    # A first cover (every edge charged to its earlier endpoint) gives the initial upper bound.
+    best = [sum(max(adjacency[u].values()) for u in order)]
+
+    def later_bound(k: int) -> int:
+        # Disjoint edges among the unassigned vertices each need their own cover.
+        used: set[int] = set()
+        out = 0
+        for u in order[k:]:
+            if u in used:
+                continue
+            top, partner = 0, None
+            for v, w in adjacency[u].items():
+                if position[v] >= k and v not in used and v != u and w > top:
+                    top, partner = w, v
+            if partner is not None:
+                used.add(u)
+                used.add(partner)
+                out += top
+        return out
+
+    def search(k: int, cost: int) -> None:
+        if cost + later_bound(k) >= best[0]:
+            return
+        if k == len(order):
+            best[0] = cost
+            return
+        u = order[k]
+        low = 0
+        high = 0
+        for v, w in adjacency[u].items():
+            if position[v] < k:
+                need = w - value[v]
+                if need > low:
+                    low = need
+            if w > high:
+                high = w
+        for x in range(low, max(low, high) + 1):
+            value[u] = x
+            search(k + 1, cost + x)
+        value[u] = 0
+
+    search(0, 0)
+    return best[0]

@@ -1,0 +1,277 @@
+"""Grid maps: MovingAI I/O, ASCII rows, random maps, connectivity and BFS distance fields.
+
+A map is an ``H x W`` boolean array, ``True`` for an obstacle. :class:`GridMap` wraps one and
+caches what path finding asks for again and again (the distance field to each goal).
+Positions are ``(row, col)``, row 0 at the top, as the rows of a MovingAI file read.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+# The five actions of the world, in the paper's order: up, left, down, right, idle.
+ACTIONS = np.array([[-1, 0], [0, -1], [1, 0], [0, 1], [0, 0]], dtype=np.int64)
+ACTION_NAMES = ("up", "left", "down", "right", "idle")
+IDLE = 4
+
+FREE_CHARS = frozenset(".GS")
+BLOCKED_CHARS = frozenset("@OTW#")
+UNREACHABLE = -1
+
+
+class MapFormatError(ValueError):
+    """A map file or map text that does not follow the MovingAI / ASCII format."""
+
+
+class GridMap:
+    """An obstacle grid with cached BFS distance fields.
+
+    ``obstacles[r, c]`` is True where the cell is blocked. Instances are treated as immutable:
+    the array is copied and made read-only.
+    """
+
+    def __init__(self, obstacles: np.ndarray, name: str = "") -> None:
+        obstacles = np.asarray(obstacles)
+        if obstacles.ndim != 2 or obstacles.size == 0:
+            raise MapFormatError(
+                f"a map must be a non-empty 2-D array, got shape {obstacles.shape}"
+            )
+        self.obstacles = np.array(obstacles, dtype=bool)
+        self.obstacles.flags.writeable = False
+        self.name = name
+        self._distance_cache: dict[tuple[int, int], np.ndarray] = {}
+
+    @property
+    def height(self) -> int:
+        return self.obstacles.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.obstacles.shape[1]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.obstacles.shape
+
+    def __repr__(self) -> str:
+        return f"GridMap({self.height}x{self.width}, obstacles={int(self.obstacles.sum())})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, GridMap) and np.array_equal(self.obstacles, other.obstacles)
+
+    def __hash__(self) -> int:
+        return hash((self.shape, self.obstacles.tobytes()))
+
+    def in_bounds(self, cell: tuple[int, int]) -> bool:
+        r, c = cell
+        return 0 <= r < self.height and 0 <= c < self.width
+
+    def is_free(self, cell: tuple[int, int]) -> bool:
+        return self.in_bounds(cell) and not self.obstacles[cell[0], cell[1]]
+
+    def distance_from(self, cell: tuple[int, int]) -> np.ndarray:
+        """Shortest 4-connected path length from every cell to ``cell`` (cached, read-only).
+
+        Blocked and unreachable cells hold ``UNREACHABLE`` (-1).
+        """
+        key = (int(cell[0]), int(cell[1]))
+        field = self._distance_cache.get(key)
+        if field is None:
+            field = distance_field(self.obstacles, key)
+            field.flags.writeable = False
+            self._distance_cache[key] = field
+        return field
+
+    def largest_component(self) -> np.ndarray:
+        """Boolean mask of the largest 4-connected component of free cells."""
+        return largest_component(self.obstacles)
+
+    def to_rows(self, free: str = ".", blocked: str = "@") -> list[str]:
+        return ["".join(blocked if b else free for b in row) for row in self.obstacles]
+
+    @classmethod
+    def from_rows(cls, rows: list[str] | str, name: str = "") -> GridMap:
+        return cls(parse_rows(rows, source=name or "<rows>"), name=name)
+
+    @classmethod
+    def from_movingai(cls, path: str | Path) -> GridMap:
+        path = Path(path)
+        return cls(read_map(path), name=path.name)
+
+    def save_movingai(self, path: str | Path) -> None:
+        write_map(self.obstacles, path)
+
+    @classmethod
+    def random(
+        cls, height: int, width: int, obstacle_density: float, rng: np.random.Generator
+    ) -> GridMap:
+        return cls(random_obstacles(height, width, obstacle_density, rng))
+
+
+def parse_rows(rows: list[str] | str, source: str = "<rows>", first_line: int = 1) -> np.ndarray:
+    """Parse ASCII rows (``.`` free; ``@``, ``T``, ``#``, ``O``, ``W`` blocked) into a map."""
+    if isinstance(rows, str):
+        rows = rows.strip("\n").splitlines()
+    rows = [row.rstrip("\r") for row in rows]
+    if not rows:
+        raise MapFormatError(f"{source}: the map has no rows")
+    width = len(rows[0])
+    obstacles = np.zeros((len(rows), width), dtype=bool)
+    for i, row in enumerate(rows):
+        line = first_line + i
+        if len(row) != width:
+            raise MapFormatError(
+                f"{source}:{line}: row has {len(row)} cells, expected {width} like the first row"
+            )
+        for j, char in enumerate(row):
+            if char in BLOCKED_CHARS:
+                obstacles[i, j] = True
+            elif char not in FREE_CHARS:
+                raise MapFormatError(
+                    f"{source}:{line}: unknown map character {char!r} at column {j}"
+                )
+    return obstacles
+
+
+def read_map(path: str | Path) -> np.ndarray:
+    """Read a MovingAI ``.map`` file (``type``, ``height``, ``width``, ``map``, then the rows)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"map file not found: {path}")
+    lines = path.read_text().splitlines()
+    header: dict[str, str] = {}
+    header_line: dict[str, int] = {}
+    for index, line in enumerate(lines):
+        words = line.split()
+        if not words:
+            continue
+        if words[0] == "map":
+            body_start = index + 1
+            break
+        if len(words) != 2 or words[0] not in ("type", "height", "width"):
+            raise MapFormatError(f"{path}:{index + 1}: expected a header line, got {line!r}")
+        header[words[0]] = words[1]
+        header_line[words[0]] = index + 1
+    else:
+        raise MapFormatError(f"{path}:{len(lines)}: no 'map' line ending the header")
+    for key in ("height", "width"):
+        if key not in header:
+            raise MapFormatError(f"{path}:{body_start}: header has no '{key}' line")
+        if not header[key].isdigit() or int(header[key]) <= 0:
+            raise MapFormatError(
+                f"{path}:{header_line[key]}: '{key} {header[key]}' is not a positive integer"
+            )
+    height, width = int(header["height"]), int(header["width"])
+    # Trailing blank lines are ignored; a blank line inside the body is a (ragged) row, so
+    # that the line numbers of the messages stay those of the file.
+    rows = lines[body_start:]
+    while rows and not rows[-1].strip():
+        rows.pop()
+    if len(rows) != height:
+        # Too many rows: point at the first extra one; too few: at the last line there is.
+        line = body_start + min(len(rows), height) + (1 if len(rows) > height else 0)
+        raise MapFormatError(
+            f"{path}:{max(line, 1)}: header says height {height}, the file has {len(rows)} rows"
+        )
+    obstacles = parse_rows(rows, source=str(path), first_line=body_start + 1)
+    if obstacles.shape[1] != width:
+        raise MapFormatError(
+            f"{path}:{body_start + 1}: header says width {width}, "
+            f"the rows have {obstacles.shape[1]} cells"
+        )
+    return obstacles
+
+
+def write_map(obstacles: np.ndarray, path: str | Path) -> None:
+    """Write a MovingAI ``.map`` file (``@`` blocked, ``.`` free), atomically."""
+    obstacles = np.asarray(obstacles, dtype=bool)
+    height, width = obstacles.shape
+    rows = ["".join("@" if b else "." for b in row) for row in obstacles]
+    text = f"type octile\nheight {height}\nwidth {width}\nmap\n" + "\n".join(rows) + "\n"
+    atomic_write_text(path, text)
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write to a temporary sibling, then rename: a reader never sees half a file."""
+    path = Path(path)
+    # The pid keeps two processes writing the same file (cluster jobs) off each other's temp.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def random_obstacles(
+    height: int, width: int, obstacle_density: float, rng: np.random.Generator
+) -> np.ndarray:
+    """Each cell blocked independently with probability ``obstacle_density``."""
+    if not 0.0 <= obstacle_density < 1.0:
+        raise ValueError(f"obstacle_density must be in [0, 1), got {obstacle_density}")
+    if height <= 0 or width <= 0:
+        raise ValueError(f"map size must be positive, got {height}x{width}")
+    return rng.random((height, width)) < obstacle_density
+
+
+def _neighbours(cell: int, height: int, width: int):
+    r, c = divmod(cell, width)
+    if r > 0:
+        yield cell - width
+    if c > 0:
+        yield cell - 1
+    if r < height - 1:
+        yield cell + width
+    if c < width - 1:
+        yield cell + 1
+
+
+def distance_field(obstacles: np.ndarray, source: tuple[int, int]) -> np.ndarray:
+    """BFS distances (4-connected) from ``source`` to every cell; -1 where unreachable."""
+    height, width = obstacles.shape
+    blocked = np.asarray(obstacles, dtype=bool).ravel().tolist()
+    # Plain Python lists: element access on them is several times faster than on arrays.
+    dist = [UNREACHABLE] * (height * width)
+    r0, c0 = int(source[0]), int(source[1])
+    if 0 <= r0 < height and 0 <= c0 < width and not blocked[r0 * width + c0]:
+        start = r0 * width + c0
+        dist[start] = 0
+        frontier = [start]
+        level = 0
+        while frontier:
+            level += 1
+            nxt = []
+            for cell in frontier:
+                for n in _neighbours(cell, height, width):
+                    if dist[n] < 0 and not blocked[n]:
+                        dist[n] = level
+                        nxt.append(n)
+            frontier = nxt
+    return np.array(dist, dtype=np.int32).reshape(height, width)
+
+
+def largest_component(obstacles: np.ndarray) -> np.ndarray:
+    """Mask of the largest 4-connected free component (ties: the first found in row order)."""
+    height, width = obstacles.shape
+    blocked = np.asarray(obstacles, dtype=bool).ravel().tolist()
+    label = [-1] * (height * width)
+    best_label, best_size, current = -1, 0, 0
+    for start in range(height * width):
+        if blocked[start] or label[start] >= 0:
+            continue
+        label[start] = current
+        stack = [start]
+        size = 0
+        while stack:
+            cell = stack.pop()
+            size += 1
+            for n in _neighbours(cell, height, width):
+                if label[n] < 0 and not blocked[n]:
+                    label[n] = current
+                    stack.append(n)
+        if size > best_size:
+            best_label, best_size = current, size
+        current += 1
+    if best_size == 0:
+        return np.zeros((height, width), dtype=bool)
+    return (np.array(label, dtype=np.int32) == best_label).reshape(height, width)

@@ -1,0 +1,146 @@
+"""The joint-move rules of SPEC §1 and collision shielding, batched over cases and agents.
+
+Everything here works on a batch of ``B`` cases with ``N`` agents each: ``obstacles`` is
+``B x H x W`` (or one ``H x W`` map shared by all), ``positions`` ``B x N x 2``, ``actions``
+``B x N``. No Python loop runs over agents or cases; the shielding loop runs once per round of
+conflict resolution, which is a handful of rounds even with hundreds of agents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tokf.world.grid import ACTIONS, IDLE
+
+
+def _batched(obstacles: np.ndarray, batch: int) -> np.ndarray:
+    obstacles = np.asarray(obstacles, dtype=bool)
+    if obstacles.ndim == 2:
+        obstacles = np.broadcast_to(obstacles, (batch, *obstacles.shape))
+    return obstacles
+
+
+def _cell_ids(positions: np.ndarray, height: int, width: int) -> np.ndarray:
+    """Flat ids unique over the whole batch: case b's cells are ``b*H*W + r*W + c``."""
+    batch = positions.shape[0]
+    offset = (np.arange(batch, dtype=np.int64) * (height * width))[:, None]
+    return offset + positions[..., 0] * width + positions[..., 1]
+
+
+@dataclass
+class StepResult:
+    """The outcome of one shielded step of a batch."""
+
+    positions: np.ndarray  # B x N x 2, after the step
+    actions: np.ndarray  # B x N, the actions actually executed (overridden moves are IDLE)
+    shielded: np.ndarray  # B x N bool, True where the requested move was overridden
+
+
+def shield(
+    obstacles: np.ndarray,
+    positions: np.ndarray,
+    actions: np.ndarray,
+    rng: np.random.Generator,
+) -> StepResult:
+    """Apply the actions with SPEC §1 collision shielding.
+
+    A move off the map or into an obstacle becomes idle; both agents of a swap idle; when
+    several agents claim one cell, a random one (from ``rng``) keeps its move and the others idle,
+    and if the cell's occupant stays, all claimants idle. Rounds repeat until the joint move is
+    valid. Positions of a case must be pairwise distinct on entry.
+    """
+    positions = np.asarray(positions, dtype=np.int64)
+    actions = np.asarray(actions, dtype=np.int64)
+    batch, num_agents = actions.shape
+    obstacles = _batched(obstacles, batch)
+    height, width = obstacles.shape[1:]
+    if num_agents == 0:
+        return StepResult(positions.copy(), actions.copy(), np.zeros(actions.shape, bool))
+    if actions.min() < 0 or actions.max() > IDLE:
+        raise ValueError(f"actions must be in 0..{IDLE}, got {actions.min()}..{actions.max()}")
+
+    target = positions + ACTIONS[actions]
+    rows, cols = target[..., 0], target[..., 1]
+    on_map = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+    case_index = np.broadcast_to(np.arange(batch)[:, None], (batch, num_agents))
+    blocked = ~on_map
+    blocked[on_map] = obstacles[case_index[on_map], rows[on_map], cols[on_map]]
+    moving = (actions != IDLE) & ~blocked
+    shielded = (actions != IDLE) & blocked
+
+    here = _cell_ids(positions, height, width).ravel()
+    there = _cell_ids(np.where(moving[..., None], target, positions), height, width).ravel()
+    moving = moving.ravel()
+    shielded = shielded.ravel()
+    total_cells = batch * height * width
+    # Who stands where now: -1 for empty cells. Current positions are distinct, so it's a map.
+    occupant = np.full(total_cells, -1, dtype=np.int64)
+    occupant[here] = np.arange(here.size)
+
+    while True:
+        dest = np.where(moving, there, here)
+        # Swaps: i moves into j's cell while j moves into i's.
+        other = occupant[dest]
+        swap = moving & (other >= 0) & (other != np.arange(dest.size))
+        swap[swap] = moving[other[swap]] & (dest[other[swap]] == here[swap])
+        # Vertex conflicts: count the claims on every destination cell.
+        claims = np.bincount(dest, minlength=total_cells)
+        contested = moving & (claims[dest] > 1)
+        if not (swap.any() or contested.any()):
+            break
+        losers = swap.copy()
+        if contested.any():
+            # Movers into a cell whose occupant stays (idle, blocked or just shielded) all lose;
+            # among the rest, the mover with the smallest random key wins its cell.
+            occupant_stays = np.zeros(dest.size, dtype=bool)
+            occ = occupant[dest]
+            has_occ = contested & (occ >= 0)
+            occupant_stays[has_occ] = ~moving[occ[has_occ]]
+            losers |= contested & occupant_stays
+            free_claim = contested & ~occupant_stays
+            if free_claim.any():
+                # A random permutation gives distinct keys, so exactly one claimant wins.
+                key = rng.permutation(dest.size).astype(np.float64)
+                key[~free_claim] = np.inf
+                best = np.full(total_cells, np.inf)
+                np.minimum.at(best, dest[free_claim], key[free_claim])
+                losers |= free_claim & (key > best[dest])
+        moving &= ~losers
+        shielded |= losers
+
+    executed = np.where(moving.reshape(batch, num_agents), actions, IDLE)
+    new_positions = positions + ACTIONS[executed]
+    return StepResult(new_positions, executed, shielded.reshape(batch, num_agents))
+
+
+def joint_move_conflicts(obstacles: np.ndarray, before: np.ndarray, after: np.ndarray) -> list[str]:
+    """Describe every rule a single joint move of one case breaks (empty list: valid).
+
+    ``before`` and ``after`` are ``N x 2`` positions; a plain, loop-based check kept independent
+    of :func:`shield` so that it can vouch for it.
+    """
+    obstacles = np.asarray(obstacles, dtype=bool)
+    height, width = obstacles.shape
+    problems = []
+    before = [tuple(p) for p in np.asarray(before).tolist()]
+    after = [tuple(p) for p in np.asarray(after).tolist()]
+    for agent, (a, b) in enumerate(zip(before, after)):
+        if abs(a[0] - b[0]) + abs(a[1] - b[1]) > 1:
+            problems.append(f"agent {agent} jumps from {a} to {b}")
+        if not (0 <= b[0] < height and 0 <= b[1] < width):
+            problems.append(f"agent {agent} leaves the map at {b}")
+        elif obstacles[b]:
+            problems.append(f"agent {agent} enters the obstacle at {b}")
+    seen: dict = {}
+    for agent, b in enumerate(after):
+        if b in seen:
+            problems.append(f"agents {seen[b]} and {agent} both end in {b}")
+        seen[b] = agent
+    start_of = {a: agent for agent, a in enumerate(before)}
+    for agent, (a, b) in enumerate(zip(before, after)):
+        other = start_of.get(b)
+        if other is not None and agent < other and after[other] == a and a != b:
+            problems.append(f"agents {agent} and {other} swap {a} and {b}")
+    return problems
