@@ -106,3 +106,65 @@ def solve(cfg: DictConfig) -> None:
         solution.runtime_s,
         out,
     )
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="train", version_base="1.3")
+@_user_errors
+def train(cfg: DictConfig) -> None:
+    """``tokf-train``: imitation learning of one policy (Lightning, configs by concern)."""
+    import torch
+    from hydra.utils import instantiate
+    from lightning.pytorch import seed_everything
+
+    from tokf.training.fit import fit, resume_path
+
+    if cfg.model.fov != 2 * cfg.world.obs_radius + 1:
+        raise ValueError(
+            f"model.fov={cfg.model.fov} does not match world.obs_radius="
+            f"{cfg.world.obs_radius} (fov = 2 * obs_radius + 1)"
+        )
+    if cfg.threads:
+        torch.set_num_threads(int(cfg.threads))
+    # Lightning installs its own console handler; Hydra's already prints its records.
+    logging.getLogger("lightning.pytorch").handlers.clear()
+    seed_everything(cfg.seed, workers=True)
+    ckpt_path = resume_path(cfg.out_dir, cfg.resume)
+    callbacks = {name: c for name, c in cfg.callbacks.items() if c is not None}
+    if not cfg.online_expert:
+        callbacks.pop("online_expert", None)
+    trainer = instantiate(
+        cfg.trainer,
+        logger=instantiate(cfg.logger),
+        callbacks=[instantiate(c) for c in callbacks.values()],
+    )
+    fit(trainer, instantiate(cfg.module), instantiate(cfg.datamodule), cfg.out_dir, ckpt_path)
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="evaluate", version_base="1.3")
+@_user_errors
+def evaluate(cfg: DictConfig) -> None:
+    """``tokf-evaluate``: roll a policy out on a split or on .scen files; write the metrics."""
+    from tokf.rollout.evaluate import evaluate_policy
+
+    summary = evaluate_policy(
+        cfg.policy,
+        cfg.instances,
+        cfg.out_dir,
+        cfg.num_agents,
+        batch_size=cfg.batch_size,
+        seed=cfg.seed,
+        device=cfg.device,
+        expert_solver=cfg.expert.solver,
+        expert_time_limit=cfg.expert.time_limit,
+        progress=cfg.progress,
+    )
+    flowtime = summary["flowtime_increase"]
+    log.info(
+        "%s on %s: success rate %.3f, flowtime increase %s over %d cases -> %s",
+        cfg.policy,
+        cfg.instances,
+        summary["success_rate"],
+        "n/a" if flowtime is None else f"{flowtime:.4f}",
+        summary["cases"],
+        cfg.out_dir,
+    )

@@ -178,12 +178,13 @@ def test_agent_leaves_its_goal_and_comes_back():
     check_plan(inst, sol.paths)
     assert sol.sum_of_costs == joint_optimum(inst)
     assert len(sol.paths[0]) > 1  # it moved away and back
-    # Target conflict in a pure corridor: agent 1 must pass agent 0's goal before it settles.
-    rows = "....."
-    inst = make(rows, [(0, 1), (0, 0)], [(0, 2), (0, 4)])
+    # Agent 0 settles on the corridor cell above a pocket that agent 1 has to pass; it steps
+    # into the pocket and back (a target conflict: it can settle only after agent 1 passed).
+    inst = make(".....\n@@.@@", [(0, 1), (0, 0)], [(0, 2), (0, 4)])
     sol = solve(inst)
     check_plan(inst, sol.paths)
-    assert sol.sum_of_costs == joint_optimum(inst) == 5
+    assert sol.sum_of_costs == joint_optimum(inst) == 7
+    assert sol.paths[0].tolist()[-2:] == [[1, 2], [0, 2]]
 
 
 def test_json_dict_is_plain():

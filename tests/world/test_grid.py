@@ -249,3 +249,10 @@ def test_random_map_rejects_bad_arguments() -> None:
         random_obstacles(5, 5, -0.1, rng)
     with pytest.raises(ValueError):
         random_obstacles(0, 5, 0.1, rng)
+
+
+def test_largest_component_tie_goes_to_the_first_in_row_order() -> None:
+    mask = largest_component(parse_rows(["..@..", "..@..", "@@@@@", "..@.."]))
+    expected = np.zeros((4, 5), dtype=bool)
+    expected[0:2, 0:2] = True  # the top-left and top-right components both have 4 cells
+    assert np.array_equal(mask, expected)

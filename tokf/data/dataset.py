@@ -6,29 +6,19 @@ Torch-free: the training layer wraps these arrays in tensors.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from tokf.data.generate import MANIFEST, SOLVER_CODES
 from tokf.data.shards import read_npz
-from tokf.world.grid import ACTIONS, GridMap
+from tokf.world.grid import GridMap
 from tokf.world.instance import Instance
 from tokf.world.observe import CommunicationGraph, communication_graph, field_of_view
+from tokf.world.step import actions_between
 
 _SOLVER_NAMES = {code: name for name, code in SOLVER_CODES.items()}
-# Action of a unit displacement (dr, dc), indexed by (dr + 1) * 3 + (dc + 1).
-_ACTION_OF_DELTA = np.full(9, -1, dtype=np.int64)
-_ACTION_OF_DELTA[(ACTIONS[:, 0] + 1) * 3 + ACTIONS[:, 1] + 1] = np.arange(len(ACTIONS))
-
-
-def actions_between(before: np.ndarray, after: np.ndarray) -> np.ndarray:
-    """The actions that move agents from ``before`` to ``after`` (any leading shape x 2)."""
-    delta = np.asarray(after, dtype=np.int64) - np.asarray(before, dtype=np.int64)
-    if np.abs(delta).sum(-1).max(initial=0) > 1:
-        raise ValueError("positions differ by more than one move")
-    return _ACTION_OF_DELTA[(delta[..., 0] + 1) * 3 + delta[..., 1] + 1]
 
 
 def read_manifest(dataset_dir: str | Path) -> dict:
@@ -85,6 +75,21 @@ class CaseSet:
             self.goals[case],
             name=self.case_id(case),
         )
+
+    def subset(self, indices: np.ndarray | slice) -> CaseSet:
+        """The cases at ``indices`` (the maps are shared, not copied)."""
+        per_case = (
+            "case_map",
+            "case_in_map",
+            "starts",
+            "goals",
+            "paths",
+            "makespan",
+            "sum_of_costs",
+            "solver",
+            "optimal",
+        )
+        return replace(self, **{name: getattr(self, name)[indices] for name in per_case})
 
     def joint_path(self, case: int) -> np.ndarray:
         """``(makespan + 1) x N x 2`` expert positions of one case."""

@@ -80,6 +80,12 @@ def solve(
         low_level_expansions=shared.low_level_expansions,
         stats={"low_level_calls": shared.low_level_calls},
     )
-    log.debug("%s: %d agents, soc %d, %d nodes, %.3f s", solver, len(costs),
-              solution.sum_of_costs, solution.high_level_nodes, runtime)
+    log.debug(
+        "%s: %d agents, soc %d, %d nodes, %.3f s",
+        solver,
+        len(costs),
+        solution.sum_of_costs,
+        solution.high_level_nodes,
+        runtime,
+    )
     return solution

@@ -142,50 +142,73 @@ class ConstraintTable:
 
 
 class ConflictTable:
-    """Where the other agents are (the conflict-avoidance table used to break ties)."""
+    """Where the agents of a CT node are: the conflict-avoidance table of the low level.
 
-    __slots__ = ("vertex", "edge", "park", "horizon")
+    It holds every agent's path; the low level replanning agent ``i`` subtracts ``i``'s own old
+    path on the fly (cheaper than building a table without it for every call). Keys: vertex
+    ``t * n + cell`` (travelling agents, ``t < arrival``) -> count; edge ``(t * n + u) * n + v``
+    -> count; ``park[goal] = arrival`` for every agent (goals are distinct).
+    """
 
-    def __init__(self, paths: list[tuple[int, ...]], num_cells: int) -> None:
-        n = num_cells
-        vertex: dict[int, int] = {}
-        edge: set[int] = set()
-        park: dict[int, int] = {}
-        horizon = 0
-        for path in paths:
-            last = len(path) - 1
-            if last > horizon:
-                horizon = last
-            prev = path[0]
-            for t in range(last):
-                key = t * n + path[t]
-                vertex[key] = vertex.get(key, 0) + 1
-            for t in range(1, last + 1):
-                cell = path[t]
-                if cell != prev:
-                    edge.add((t * n + prev) * n + cell)
-                prev = cell
-            goal = path[-1]
-            old = park.get(goal)
-            if old is None or last < old:
-                park[goal] = last
-        self.vertex, self.edge, self.park, self.horizon = vertex, edge, park, horizon
+    __slots__ = ("n", "vertex", "edge", "park", "horizon")
 
-    def count(self, u: int, v: int, t: int, n: int) -> int:
-        out = self.vertex.get(t * n + v, 0)
-        park = self.park.get(v)
-        if park is not None and t >= park:
-            out += 1
-        if u != v and (t * n + v) * n + u in self.edge:
-            out += 1
-        return out
+    def __init__(self, paths: list[tuple[int, ...]], agents: list[int], num_cells: int) -> None:
+        self.n = num_cells
+        self.vertex: dict[int, int] = {}
+        self.edge: dict[int, int] = {}
+        self.park: dict[int, int] = {}
+        self.horizon = 0
+        for a in agents:
+            if paths[a]:
+                self.add(a, paths[a])
 
-    def future(self, goal: int, t: int, n: int) -> int:
-        """Conflicts an agent parked at ``goal`` from time ``t`` on has with the others' moves."""
+    def add(self, agent: int, path: tuple[int, ...]) -> None:
+        n = self.n
+        vertex, edge = self.vertex, self.edge
+        last = len(path) - 1
+        if last > self.horizon:
+            self.horizon = last
+        for t in range(last):
+            key = t * n + path[t]
+            vertex[key] = vertex.get(key, 0) + 1
+            nxt = path[t + 1]
+            if nxt != path[t]:
+                key = ((t + 1) * n + path[t]) * n + nxt
+                edge[key] = edge.get(key, 0) + 1
+        self.park[path[-1]] = last
+
+    def remove(self, agent: int, path: tuple[int, ...]) -> None:
+        n = self.n
+        vertex, edge = self.vertex, self.edge
+        last = len(path) - 1
+        for t in range(last):
+            key = t * n + path[t]
+            left = vertex[key] - 1
+            if left:
+                vertex[key] = left
+            else:
+                del vertex[key]
+            nxt = path[t + 1]
+            if nxt != path[t]:
+                key = ((t + 1) * n + path[t]) * n + nxt
+                left = edge[key] - 1
+                if left:
+                    edge[key] = left
+                else:
+                    del edge[key]
+        del self.park[path[-1]]
+
+    def future(self, goal: int, t: int, own: tuple[int, ...]) -> int:
+        """Conflicts of parking at ``goal`` from ``t`` on with the others' later visits."""
+        n = self.n
         out = 0
         vertex = self.vertex
+        own_last = len(own) - 1
         for tt in range(t + 1, self.horizon):
-            out += vertex.get(tt * n + goal, 0)
+            c = vertex.get(tt * n + goal, 0)
+            if c and tt < own_last and own[tt] == goal:
+                c -= 1
+            out += c
         return out
 
 
@@ -205,17 +228,19 @@ def space_time_astar(
     agent: int,
     table: ConstraintTable,
     cat: ConflictTable | None,
+    own: tuple[int, ...] = (),
     weight: float = 1.0,
 ) -> LowLevelResult:
     """A shortest path for ``agent`` under ``table`` (focal search when ``weight > 1``).
 
-    Ties among equal f go to fewer conflicts with the paths in ``cat``, then larger g. With
+    Ties among equal f go to fewer conflicts with the other paths in ``cat`` (``own`` is the
+    agent's old path, if ``cat`` holds it), then larger g. With
     ``weight > 1`` it is a focal search: it expands, among the open states with
     ``f <= weight * f_min``, the one with the fewest conflicts, so the path costs at most
     ``weight`` times the optimum and ``lower_bound`` is the ``f_min`` it proved.
     """
     if weight > 1.0:
-        return _focal_astar(space, agent, table, cat, weight)
+        return _focal_astar(space, agent, table, cat, own, weight)
     n = space.num_cells
     start = space.starts[agent]
     goal = space.goals[agent]
@@ -227,7 +252,8 @@ def space_time_astar(
     if cat is not None:
         cat_v, cat_e, cat_p = cat.vertex, cat.edge, cat.park
     else:
-        cat_v, cat_e, cat_p = {}, set(), {}
+        cat_v, cat_e, cat_p = {}, {}, {}
+    own_last = len(own) - 1
 
     cells = [start]
     times = [0]
@@ -265,20 +291,29 @@ def space_time_astar(
             hv = h[v]
             if min_end - nt > hv:
                 hv = min_end - nt
-            nnc = nc + cat_v.get(base_v + v, 0)
-            if cat_p:
+            nnc = nc
+            c = cat_v.get(base_v + v)
+            if c is not None:
+                if nt < own_last and own[nt] == v:
+                    c -= 1
+                nnc += c
+            if v != goal:
                 p0 = cat_p.get(v)
                 if p0 is not None and nt >= p0:
                     nnc += 1
-            if v != cell and cat_e and (base_v + v) * n + cell in cat_e:
-                nnc += 1
+            if v != cell:
+                e0 = cat_e.get((base_v + v) * n + cell)
+                if e0 is not None:
+                    if nt <= own_last and own[nt] == cell and own[t] == v:
+                        e0 -= 1
+                    nnc += e0
             if v == goal and cell != goal and nt >= min_end:
                 # Arriving for good: a separate terminal entry, since whether the goal state is
                 # final depends on how it was entered (a wait does not count as an arrival).
                 cells.append(v)
                 times.append(nt)
                 parents.append(idx)
-                tnc = nnc + (cat.future(goal, nt, n) if cat is not None else 0)
+                tnc = nnc + (cat.future(goal, nt, own) if cat is not None else 0)
                 heappush(heap, (nt, tnc, -nt, len(cells) - 1, True))
             nkey = ntk * n + v
             val = nt * _NC_BITS + nnc
@@ -307,6 +342,7 @@ def _focal_astar(
     agent: int,
     table: ConstraintTable,
     cat: ConflictTable | None,
+    own: tuple[int, ...],
     weight: float,
 ) -> LowLevelResult:
     """Focal search (the low level of ECBS): fewest conflicts among ``f <= weight * f_min``."""
@@ -354,10 +390,7 @@ def _focal_astar(
         t = times[idx]
         if terminal[idx]:
             # f_min over the open list (this state included) bounds the optimum from below.
-            while open_heap and closed[open_heap[0][1]] and open_heap[0][1] != idx:
-                heappop(open_heap)
-            lb = min(f_min, f)
-            return LowLevelResult(_reconstruct(cells, parents, idx), int(lb), expansions)
+            return LowLevelResult(_reconstruct(cells, parents, idx), int(f_min), expansions)
         key = (t if t < t_cap else t_cap) * n + cell
         if best.get(key) != idx:
             continue
@@ -370,19 +403,51 @@ def _focal_astar(
             hv = h[v]
             if min_end - nt > hv:
                 hv = min_end - nt
-            nnc = nc + (cat.count(cell, v, nt, n) if cat is not None else 0)
+            nnc = nc + (_count(cat, agent, goal, own, cell, v, nt) if cat is not None else 0)
             if v == goal and cell != goal and nt >= min_end:
-                tnc = nnc + (cat.future(goal, nt, n) if cat is not None else 0)
-                _push_focal(cells, times, parents, fs, ncs, terminal, closed, v, nt, idx, nt,
-                            tnc, True, open_heap, focal_heap, bound)
+                tnc = nnc + (cat.future(goal, nt, own) if cat is not None else 0)
+                _push_focal(
+                    cells,
+                    times,
+                    parents,
+                    fs,
+                    ncs,
+                    terminal,
+                    closed,
+                    v,
+                    nt,
+                    idx,
+                    nt,
+                    tnc,
+                    True,
+                    open_heap,
+                    focal_heap,
+                    bound,
+                )
             nkey = ntk * n + v
             old = best.get(nkey)
             if old is not None:
                 if times[old] < nt or (times[old] == nt and ncs[old] <= nnc):
                     continue
                 closed[old] = True  # replaced by the better copy below
-            best[nkey] = _push_focal(cells, times, parents, fs, ncs, terminal, closed, v, nt,
-                                     idx, nt + hv, nnc, False, open_heap, focal_heap, bound)
+            best[nkey] = _push_focal(
+                cells,
+                times,
+                parents,
+                fs,
+                ncs,
+                terminal,
+                closed,
+                v,
+                nt,
+                idx,
+                nt + hv,
+                nnc,
+                False,
+                open_heap,
+                focal_heap,
+                bound,
+            )
         # The closed state may have been the open list's minimum: raise f_min (and the bound).
         while open_heap and closed[open_heap[0][1]]:
             heappop(open_heap)
@@ -396,8 +461,44 @@ def _focal_astar(
     return LowLevelResult(None, 0, expansions)
 
 
-def _push_focal(cells, times, parents, fs, ncs, terminal, closed, v, nt, parent, f, nc, is_term,
-                open_heap, focal_heap, bound) -> int:
+def _count(cat: ConflictTable, agent: int, goal: int, own: tuple[int, ...], u: int, v: int,
+           t: int) -> int:
+    """Conflicts of the move ``u -> v`` arriving at ``t`` with the paths in ``cat`` but ``own``."""
+    n = cat.n
+    out = cat.vertex.get(t * n + v, 0)
+    if out and t < len(own) - 1 and own[t] == v:
+        out -= 1
+    if v != goal:
+        park = cat.park.get(v)
+        if park is not None and t >= park:
+            out += 1
+    if u != v:
+        e = cat.edge.get((t * n + v) * n + u)
+        if e is not None:
+            if t < len(own) and own[t] == u and own[t - 1] == v:
+                e -= 1
+            out += e
+    return out
+
+
+def _push_focal(
+    cells,
+    times,
+    parents,
+    fs,
+    ncs,
+    terminal,
+    closed,
+    v,
+    nt,
+    parent,
+    f,
+    nc,
+    is_term,
+    open_heap,
+    focal_heap,
+    bound,
+) -> int:
     idx = len(cells)
     cells.append(v)
     times.append(nt)
@@ -412,9 +513,7 @@ def _push_focal(cells, times, parents, fs, ncs, terminal, closed, v, nt, parent,
     return idx
 
 
-def build_mdd(
-    space: SearchSpace, agent: int, table: ConstraintTable, cost: int
-) -> list[set[int]]:
+def build_mdd(space: SearchSpace, agent: int, table: ConstraintTable, cost: int) -> list[set[int]]:
     """The multi-valued decision diagram: ``levels[t]`` = cells some optimal path visits at t.
 
     Only paths of exactly ``cost`` steps that satisfy the constraints and *arrive* at the goal at

@@ -33,7 +33,7 @@ from tokf.expert.astar import (
     chain_serial,
     space_time_astar,
 )
-from tokf.expert.conflicts import EDGE_C, TARGET_C, VERTEX_C, find_conflicts
+from tokf.expert.conflicts import EDGE_C, TARGET_C, VERTEX_C, find_conflicts, path_conflicts
 
 log = logging.getLogger(__name__)
 
@@ -74,14 +74,13 @@ class Shared:
         return mdd
 
     def plan(
-        self, agent: int, chain: Chain | None, paths: list[tuple[int, ...]], agents: list[int],
+        self, agent: int, chain: Chain | None, cat: ConflictTable, own: tuple[int, ...],
         weight: float = 1.0,
     ):
-        """Low-level search for ``agent``, breaking ties against the other ``agents``' paths."""
+        """Low-level search for ``agent``, breaking ties against the other paths in ``cat``."""
         if time.perf_counter() > self.deadline:
             raise Deadline
-        cat = ConflictTable([paths[a] for a in agents if a != agent], self.space.num_cells)
-        result = space_time_astar(self.space, agent, self.table(agent, chain), cat, weight)
+        result = space_time_astar(self.space, agent, self.table(agent, chain), cat, own, weight)
         self.low_level_calls += 1
         self.low_level_expansions += result.expansions
         return result
@@ -92,12 +91,12 @@ class Node:
 
     __slots__ = ("chains", "paths", "g", "h", "conflicts", "classes", "h_done", "serial", "depth")
 
-    def __init__(self, chains, paths, agents, serial, depth, h=0):
+    def __init__(self, chains, paths, agents, serial, depth, conflicts=None, h=0):
         self.chains: list[Chain | None] = chains
         self.paths: list[tuple[int, ...]] = paths
         self.g = sum(len(paths[a]) - 1 for a in agents)
         self.h = h
-        self.conflicts = find_conflicts(paths, agents)
+        self.conflicts = find_conflicts(paths, agents) if conflicts is None else conflicts
         self.classes: list[int] | None = None
         self.h_done = False
         self.serial = serial
@@ -147,14 +146,17 @@ class CBS:
 
     def run(self) -> CBSResult:
         shared, agents = self.shared, self.agents
-        paths = list(self.root_paths) if self.root_paths is not None else [()] * len(
-            self.root_chains)
+        paths = (
+            list(self.root_paths) if self.root_paths is not None else [()] * len(self.root_chains)
+        )
         if self.root_paths is None:
+            cat = ConflictTable(paths, [], shared.space.num_cells)
             for a in agents:
-                result = shared.plan(a, self.root_chains[a], paths, agents[: agents.index(a)])
+                result = shared.plan(a, self.root_chains[a], cat, ())
                 if result.path is None:
                     return CBSResult(None, None, 0, 0, 0, False)
                 paths[a] = result.path
+                cat.add(a, result.path)
         root = Node(list(self.root_chains), paths, agents, next(shared.serials), 0)
         self.generated = 1
         open_heap = [(root.g, len(root.conflicts), root.serial, root)]
@@ -174,46 +176,55 @@ class CBS:
                     node.h = max(node.h, self._wdg(node))
                 node.h_done = True
                 if node.g + node.h > f:
-                    heapq.heappush(open_heap, (node.g + node.h, len(node.conflicts), node.serial,
-                                               node))
+                    heapq.heappush(
+                        open_heap, (node.g + node.h, len(node.conflicts), node.serial, node)
+                    )
                     continue
             self.expanded += 1
             for child in self._expand(node):
-                heapq.heappush(open_heap, (child.g + child.h, len(child.conflicts), child.serial,
-                                           child))
+                heapq.heappush(
+                    open_heap, (child.g + child.h, len(child.conflicts), child.serial, child)
+                )
         return CBSResult(None, None, lower_bound, self.expanded, self.generated, False)
 
     def _expand(self, node: Node) -> list[Node]:
         """Split on the most promising conflict; bypass (and re-split) while that pays."""
         shared, agents = self.shared, self.agents
+        cat = ConflictTable(node.paths, agents, shared.space.num_cells)
         while True:
             if not node.conflicts:
                 # A bypass removed the last conflict: the node itself is a solution.
                 return [node]
             if node.classes is None:
                 self._classify(node)
-            best = min(range(len(node.conflicts)),
-                       key=lambda i: (node.classes[i], node.conflicts[i][3], i))
+            best = min(
+                range(len(node.conflicts)), key=lambda i: (node.classes[i], node.conflicts[i][3], i)
+            )
             conflict = node.conflicts[best]
             children = []
             adopted = False
             for agent, constraint in self._branches(conflict):
                 chain = Chain(next(shared.serials), constraint, node.chains[agent])
-                result = shared.plan(agent, chain, node.paths, agents)
+                old = node.paths[agent]
+                result = shared.plan(agent, chain, cat, old)
                 if result.path is None:
                     continue
+                conflicts = [c for c in node.conflicts if c[1] != agent and c[2] != agent]
+                conflicts += path_conflicts(agent, result.path, cat, node.paths, agents)
                 paths = list(node.paths)
                 paths[agent] = result.path
                 chains = list(node.chains)
                 chains[agent] = chain
-                child = Node(chains, paths, agents, next(shared.serials), node.depth + 1)
+                child = Node(chains, paths, agents, next(shared.serials), node.depth + 1,
+                             conflicts)
                 self.generated += 1
                 # Path-max: a child is at least as costly as its parent's f.
                 child.h = max(0, node.g + node.h - child.g)
-                if (self.bypass and child.g == node.g
-                        and len(child.conflicts) < len(node.conflicts)):
+                if self.bypass and child.g == node.g and len(child.conflicts) < len(node.conflicts):
                     # Bypass: the new path satisfies the parent's constraints too, at no extra
                     # cost, with fewer conflicts; adopt it and look at the node again.
+                    cat.remove(agent, old)
+                    cat.add(agent, result.path)
                     node.paths = paths
                     node.conflicts = child.conflicts
                     node.classes = None
@@ -262,8 +273,9 @@ class CBS:
                 mdd2 = shared.mdd(a2, node.chains[a2], c2)
                 first = mdd1[t - 1] == {x} and mdd1[t] == {y}
                 second = mdd2[t - 1] == {y} and mdd2[t] == {x}
-            classes.append(CARDINAL if first and second else
-                           SEMI_CARDINAL if first or second else NON_CARDINAL)
+            classes.append(
+                CARDINAL if first and second else SEMI_CARDINAL if first or second else NON_CARDINAL
+            )
         node.classes = classes
 
     # -- the WDG heuristic -----------------------------------------------------------------------
@@ -284,8 +296,16 @@ class CBS:
 
     def _pair_weight(self, node: Node, i: int, j: int) -> int:
         """Extra cost of the optimal two-agent plan for ``i`` and ``j`` under node's constraints."""
-        sub = CBS(self.shared, [i, j], node.chains, node.paths, self.pair_node_limit,
-                  heuristic=False, bypass=self.bypass, target_reasoning=self.target_reasoning)
+        sub = CBS(
+            self.shared,
+            [i, j],
+            node.chains,
+            node.paths,
+            self.pair_node_limit,
+            heuristic=False,
+            bypass=self.bypass,
+            target_reasoning=self.target_reasoning,
+        )
         result = sub.run()
         base = len(node.paths[i]) + len(node.paths[j]) - 2
         if result.solved:

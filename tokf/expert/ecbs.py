@@ -12,21 +12,21 @@ from __future__ import annotations
 import heapq
 import time
 
-from tokf.expert.astar import Chain
+from tokf.expert.astar import Chain, ConflictTable
 from tokf.expert.cbs import CBS, Deadline, Shared
-from tokf.expert.conflicts import find_conflicts
+from tokf.expert.conflicts import find_conflicts, path_conflicts
 
 
 class _Node:
     __slots__ = ("chains", "paths", "lbs", "g", "lb", "conflicts", "serial")
 
-    def __init__(self, chains, paths, lbs, agents, serial):
+    def __init__(self, chains, paths, lbs, agents, serial, conflicts=None):
         self.chains = chains
         self.paths = paths
         self.lbs = lbs
         self.g = sum(len(p) - 1 for p in paths)
         self.lb = sum(lbs)
-        self.conflicts = find_conflicts(paths, agents)
+        self.conflicts = find_conflicts(paths, agents) if conflicts is None else conflicts
         self.serial = serial
 
 
@@ -57,12 +57,14 @@ class ECBS:
         chains: list[Chain | None] = [None] * n_agents
         paths: list[tuple[int, ...]] = [()] * n_agents
         lbs = [0] * n_agents
+        cat = ConflictTable(paths, [], shared.space.num_cells)
         for a in agents:
-            result = shared.plan(a, None, paths, agents[:a], w)
+            result = shared.plan(a, None, cat, (), w)
             if result.path is None:
                 return ECBSResult(None, None, 0, 0, False)
             paths[a] = result.path
             lbs[a] = result.lower_bound
+            cat.add(a, result.path)
         root = _Node(chains, paths, lbs, agents, next(shared.serials))
         open_heap = [(root.lb, root.serial, root)]
         focal_heap = [(len(root.conflicts), root.g, root.serial, root)]
@@ -100,11 +102,14 @@ class ECBS:
             expanded.add(serial)
             self.expanded += 1
             conflict = min(node.conflicts, key=lambda c: (c[3], c[1], c[2]))
+            cat = ConflictTable(node.paths, agents, shared.space.num_cells)
             for agent, constraint in brancher._branches(conflict):
                 chain = Chain(next(shared.serials), constraint, node.chains[agent])
-                result = shared.plan(agent, chain, node.paths, agents, w)
+                result = shared.plan(agent, chain, cat, node.paths[agent], w)
                 if result.path is None:
                     continue
+                conflicts = [c for c in node.conflicts if c[1] != agent and c[2] != agent]
+                conflicts += path_conflicts(agent, result.path, cat, node.paths, agents)
                 child_paths = list(node.paths)
                 child_paths[agent] = result.path
                 child_chains = list(node.chains)
@@ -112,9 +117,9 @@ class ECBS:
                 child_lbs = list(node.lbs)
                 # A child's bound never drops below its parent's for that agent.
                 child_lbs[agent] = max(result.lower_bound, node.lbs[agent])
-                child = _Node(child_chains, child_paths, child_lbs, agents, next(shared.serials))
+                child = _Node(child_chains, child_paths, child_lbs, agents, next(shared.serials),
+                              conflicts)
                 heapq.heappush(open_heap, (child.lb, child.serial, child))
                 if child.g <= w * lb_min:
                     in_focal.add(child.serial)
-                    heapq.heappush(focal_heap,
-                                   (len(child.conflicts), child.g, child.serial, child))
+                    heapq.heappush(focal_heap, (len(child.conflicts), child.g, child.serial, child))

@@ -14,7 +14,7 @@ from tokf.world.instance import (
 from tokf.world.observe import CommunicationGraph, communication_graph, field_of_view
 from tokf.world.paths import arrival_times, check_paths, pad_paths, trim_paths
 from tokf.world.simulator import Simulator
-from tokf.world.step import StepResult, joint_move_conflicts, shield
+from tokf.world.step import StepResult, actions_between, joint_move_conflicts, shield
 
 __all__ = [
     "ACTIONS",
@@ -27,6 +27,7 @@ __all__ = [
     "MapFormatError",
     "Simulator",
     "StepResult",
+    "actions_between",
     "arrival_times",
     "check_paths",
     "communication_graph",

@@ -1,0 +1,26 @@
+# Checkpoints are named without '=' so their paths paste into policy=... unquoted.
+checkpoint:
+  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  dirpath: ${out_dir}/checkpoints
+  filename: best
+  monitor: val/success_rate
+  mode: max
+  save_top_k: 1
+  save_last: true
+  auto_insert_metric_name: false
+rollout_validation:
+  _target_: tokf.training.callbacks.RolloutValidation
+  num_cases: 100
+  seed: ${seed}
+online_expert:
+  _target_: tokf.training.callbacks.OnlineExpert
+  every_n_epochs: 1
+  num_cases: 100
+  time_limit: 2.0
+  node_limit: 2000
+  seed: ${seed}
+epoch_timer:
+  _target_: tokf.training.callbacks.EpochTimer
+learning_rate:
+  _target_: lightning.pytorch.callbacks.LearningRateMonitor
+  logging_interval: epoch

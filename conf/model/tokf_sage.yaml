@@ -1,0 +1,16 @@
+# TOKF-GraphSAGE (the seed paper): GraphSAGE whose first-hop messages are weighted by the
+# learned theta_towards / theta_backwards. Keys are build_policy's arguments.
+graph: tokf_sage
+hops: 3
+fov: 11                  # 2 * world.obs_radius + 1 (checked at start)
+cnn_channels: [3, 32, 32, 64, 64, 128]   # Li et al.
+knowledge_dim: 128
+hidden_dim: 128
+graph_out_dim: 7
+num_samples: 5
+eval_sampling: full      # full neighbourhood at evaluation; or sample
+weighted_layers: first   # where the weighting applies: first | all | last
+theta_towards: 0.5
+theta_backwards: 0.5
+head_hidden: []
+seed: ${seed}

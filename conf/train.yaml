@@ -1,0 +1,59 @@
+# tokf-train: one imitation-learning run.
+#   tokf-train experiment=cpu model=tokf_sage model.hops=3
+#   tokf-train experiment=cpu model=sage resume=true        # continue from last.ckpt
+#   tokf-train experiment=paper model=tokf_sage trainer=gpu
+defaults:
+  - _self_
+  - model: tokf_sage
+  - trainer: cpu
+  - logger: wandb
+  - callbacks: default
+  - experiment: cpu
+
+experiment_name: cpu
+data_name: cpu
+data_dir: outputs/data/${data_name}
+run_name: ${experiment_name}-${model.graph}-k${model.hops}
+out_dir: outputs/runs/${run_name}
+seed: 0
+resume: false          # true: continue from <out_dir>/checkpoints/last.ckpt; or a .ckpt path
+threads: null          # torch intra-op threads; null: torch's default (every core)
+online_expert: true    # Li et al.'s DAgger-style data aggregation (callbacks.online_expert)
+
+world:
+  obs_radius: 5
+  comm_radius: 7.0
+
+datamodule:
+  _target_: tokf.training.datamodule.ImitationDataModule
+  data_dir: ${data_dir}
+  batch_size: 64
+  num_workers: 0
+  obs_radius: ${world.obs_radius}
+  comm_radius: ${world.comm_radius}
+  max_train_cases: null
+  max_valid_cases: null
+  seed: ${seed}
+
+module:
+  _target_: tokf.training.module.ImitationModule
+  _convert_: all
+  model: ${model}
+  lr: 1.0e-3
+  weight_decay: 1.0e-5
+  max_epochs: ${trainer.max_epochs}
+  obs_radius: ${world.obs_radius}
+  comm_radius: ${world.comm_radius}
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: ${out_dir}/hydra
+  sweep:
+    dir: outputs/hydra/train-multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job_logging:
+    handlers:
+      console:
+        stream: ext://sys.stderr

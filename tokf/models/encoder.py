@@ -1,0 +1,64 @@
+"""The field-of-view encoder: Li et al.'s VGG-style CNN (SPEC §3)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from torch import Tensor, nn
+
+LI_CHANNELS = (3, 32, 32, 64, 64, 128)
+
+
+class LiCNN(nn.Module):
+    """Li et al.'s CNN: ``3x3`` conv + BatchNorm + ReLU blocks, max-pools, then a Linear.
+
+    Maps an ``M x C x fov x fov`` observation (uint8 or float; any extra leading dimensions
+    are kept) to an ``M x out_dim`` knowledge vector. With the defaults (fov 11, channels
+    3-32-32-64-64-128, pools after the 1st, 3rd and 5th conv) the spatial side goes
+    11 -> 5 -> 2 -> 1, so the Linear sees 128 features.
+
+    Args:
+        fov: side of the square field of view.
+        channels: input channels followed by each conv's output channels.
+        pool_after: 1-based numbers of the convs followed by a ``2x2`` max-pool.
+        out_dim: size of the knowledge vector.
+    """
+
+    def __init__(
+        self,
+        fov: int = 11,
+        channels: Sequence[int] = LI_CHANNELS,
+        pool_after: Sequence[int] = (1, 3, 5),
+        out_dim: int = 128,
+    ) -> None:
+        super().__init__()
+        channels, pool_after = tuple(channels), set(pool_after)
+        if len(channels) < 2:
+            raise ValueError(f"channels needs an input and at least one conv, got {channels}")
+        if not pool_after <= set(range(1, len(channels))):
+            raise ValueError(
+                f"pool_after {sorted(pool_after)} names convs outside 1..{len(channels) - 1}"
+            )
+        self.fov, self.in_channels, self.out_dim = fov, channels[0], out_dim
+
+        layers: list[nn.Module] = []
+        side = fov
+        for number, (c_in, c_out) in enumerate(zip(channels[:-1], channels[1:]), start=1):
+            # No conv bias: BatchNorm's shift makes it redundant.
+            layers += [nn.Conv2d(c_in, c_out, 3, padding=1, bias=False), nn.BatchNorm2d(c_out)]
+            layers.append(nn.ReLU(inplace=True))
+            if number in pool_after:
+                layers.append(nn.MaxPool2d(2))
+                side //= 2  # MaxPool2d(2) floors odd sides
+        if side < 1:
+            raise ValueError(f"fov {fov} is too small for {len(pool_after)} 2x2 max-pools")
+        self.features = nn.Sequential(*layers)
+        self.linear = nn.Linear(channels[-1] * side * side, out_dim)
+
+    def forward(self, observation: Tensor) -> Tensor:
+        leading = observation.shape[:-3]
+        x = observation.reshape(-1, *observation.shape[-3:])
+        if not x.is_floating_point():
+            x = x.float()
+        x = self.features(x).flatten(1)
+        return self.linear(x).reshape(*leading, self.out_dim)

@@ -1,0 +1,95 @@
+"""The policy family (SPEC §3): CNN encoder -> graph layers -> head -> 5 action logits."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+from torch import Tensor, nn
+
+from tokf.models.encoder import LI_CHANNELS, LiCNN
+from tokf.models.graph import GraphKind, GraphStack
+
+NUM_ACTIONS = 5
+
+
+class Policy(nn.Module):
+    """Per-agent action logits from the agents' fields of view and the communication graph.
+
+    ``encoder`` maps each agent's observation to a knowledge vector, ``graph`` mixes the
+    vectors of neighbouring agents, ``head`` maps the result to :data:`NUM_ACTIONS` logits.
+    Every agent's output depends only on its own observation and its neighbours' messages.
+    """
+
+    def __init__(self, encoder: nn.Module, graph: GraphStack, head: nn.Module) -> None:
+        super().__init__()
+        self.encoder, self.graph, self.head = encoder, graph, head
+
+    def forward(self, data) -> Tensor:
+        """Logits ``M x 5`` for a PyG ``Data``/``Batch`` with ``x``, ``edge_index``, ``towards``.
+
+        ``data.x`` holds the ``M x 3 x fov x fov`` observations (uint8 or float); ``towards``
+        may be absent for models that do not weight neighbours.
+        """
+        return self.forward_tensors(data.x, data.edge_index, getattr(data, "towards", None))
+
+    def forward_tensors(
+        self, observations: Tensor, edge_index: Tensor, towards: Tensor | None = None
+    ) -> Tensor:
+        """The same as :meth:`forward` on plain tensors."""
+        knowledge = self.encoder(observations)
+        return self.head(self.graph(knowledge, edge_index, towards))
+
+    def thetas(self) -> dict[str, float]:
+        """Every TOKF layer's θ for logging, ``{"layer0/theta_towards": ..., ...}``."""
+        return self.graph.thetas()
+
+
+def mlp_head(in_dim: int, hidden: Sequence[int] = (), out_dim: int = NUM_ACTIONS) -> nn.Module:
+    """A Linear (the paper's soft-max head, the soft-max living in the loss), or an MLP."""
+    dims = [in_dim, *hidden]
+    layers: list[nn.Module] = []
+    for d_in, d_out in zip(dims[:-1], dims[1:]):
+        layers += [nn.Linear(d_in, d_out), nn.ReLU(inplace=True)]
+    layers.append(nn.Linear(dims[-1], out_dim))
+    return layers[0] if len(layers) == 1 else nn.Sequential(*layers)
+
+
+def build_policy(
+    graph: GraphKind = "tokf_sage",
+    hops: int = 3,
+    fov: int = 11,
+    cnn_channels: Sequence[int] = LI_CHANNELS,
+    knowledge_dim: int = 128,
+    hidden_dim: int = 128,
+    graph_out_dim: int = 7,
+    num_samples: int | None = 5,
+    eval_sampling: Literal["full", "sample"] = "full",
+    weighted_layers: Literal["first", "all", "last"] = "first",
+    theta_towards: float = 0.5,
+    theta_backwards: float = 0.5,
+    head_hidden: Sequence[int] = (),
+    seed: int = 0,
+) -> Policy:
+    """A :class:`Policy` of the family from flat hyper-parameters (the Hydra model config).
+
+    ``graph`` is ``none`` (CNN-only), ``gso``, ``sage`` or ``tokf_sage``; ``hops`` is K (filter
+    taps for gso, layers for the SAGE kinds; ignored for none). ``graph_out_dim`` is the graph
+    part's output size (the paper's 7), unused for none, whose head reads the knowledge vector.
+    """
+    encoder = LiCNN(fov=fov, channels=tuple(cnn_channels), out_dim=knowledge_dim)
+    stack = GraphStack(
+        kind=graph,
+        in_dim=knowledge_dim,
+        hidden_dim=hidden_dim,
+        out_dim=graph_out_dim,
+        hops=hops,
+        num_samples=num_samples,
+        eval_sampling=eval_sampling,
+        weighted_layers=weighted_layers,
+        theta_towards=theta_towards,
+        theta_backwards=theta_backwards,
+        seed=seed,
+    )
+    head = mlp_head(stack.out_dim, tuple(head_hidden))
+    return Policy(encoder, stack, head)

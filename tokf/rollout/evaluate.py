@@ -1,0 +1,328 @@
+"""Evaluation: roll a policy out on a dataset split or MovingAI files; write the metrics.
+
+Outputs (SPEC §7): ``results.csv`` (a row per case), ``rollouts.jsonl`` (a line per case with
+its map and every agent's path) and ``summary.json``. Files are written to temporary names
+and renamed at the end, so an interrupted run leaves earlier results as they were.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import io
+import json
+import logging
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from tokf.data.dataset import CaseSet
+from tokf.rollout.policy import ExpertPolicy, plan_key
+from tokf.rollout.rollout import BatchPolicy, CaseOutcome, rollout
+from tokf.world import check_paths, read_scen
+from tokf.world.grid import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+RESULT_COLUMNS = (
+    "case_id",
+    "map",
+    "num_agents",
+    "success",
+    "flowtime",
+    "flowtime_opt",
+    "makespan",
+    "makespan_opt",
+    "shielded_moves",
+    "runtime_s",
+    "agents_on_goal",
+    "deadlock",
+    "max_steps",
+    "expert_solved",
+)
+HORIZON_FACTOR = 3  # T_max = 3 T*
+
+
+@dataclass
+class EvalCase:
+    """One instance to evaluate, with the expert's reference where it is known."""
+
+    case_id: str
+    map_name: str
+    map_file: str
+    obstacles: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
+    makespan_opt: int | None  # None: the expert did not solve it
+    flowtime_opt: int | None
+    max_steps: int
+    expert_plan: np.ndarray | None = None  # T x N x 2
+
+    @property
+    def num_agents(self) -> int:
+        return len(self.starts)
+
+
+def cases_from_split(split_dir: str | Path, num_agents: int | None = None) -> list[EvalCase]:
+    """Every case of a dataset split folder (``outputs/data/NAME/SPLIT``)."""
+    from tokf.data.dataset import load_split
+
+    split_dir = Path(split_dir)
+    cases = load_split(split_dir.parent, split_dir.name)
+    if num_agents is not None and num_agents != cases.num_agents:
+        raise ValueError(
+            f"{split_dir}: its cases have {cases.num_agents} agents, not num_agents={num_agents}"
+        )
+    return eval_cases(cases)
+
+
+def eval_cases(cases: CaseSet) -> list[EvalCase]:
+    """A dataset's cases with their expert plans as the reference."""
+    return [
+        EvalCase(
+            case_id=cases.case_id(case),
+            map_name=cases.map_id(case),
+            map_file="",
+            obstacles=cases.obstacles(case),
+            starts=cases.starts[case],
+            goals=cases.goals[case],
+            makespan_opt=int(cases.makespan[case]),
+            flowtime_opt=int(cases.sum_of_costs[case]),
+            max_steps=HORIZON_FACTOR * int(cases.makespan[case]),
+            expert_plan=cases.joint_path(case),
+        )
+        for case in range(len(cases))
+    ]
+
+
+def cases_from_scen(
+    pattern: str,
+    num_agents: int,
+    solver: str = "cbs",
+    time_limit: float = 30.0,
+    progress: bool = True,
+) -> list[EvalCase]:
+    """Every ``.scen`` matching a glob; the expert solves each (time-limited) for T* and FT*.
+
+    An instance the expert cannot solve keeps ``makespan_opt = None``: it counts for success
+    rate, is left out of flowtime increase, and its horizon is 3x the largest shortest-path
+    distance (the makespan's lower bound).
+    """
+    from tokf.expert import SolverError, solve
+    from tokf.world import pad_paths
+
+    paths = sorted(glob.glob(pattern, recursive=True))
+    if not paths:
+        raise FileNotFoundError(f"no .scen file matches {pattern!r}")
+    result = []
+    for path in tqdm(paths, desc="expert", disable=not progress):
+        instance = read_scen(path, num_agents)
+        try:
+            solution = solve(instance, solver, time_limit=time_limit)
+            makespan, flowtime = solution.makespan, solution.sum_of_costs
+            plan = pad_paths(solution.paths)
+        except SolverError as error:
+            log.warning("%s: expert did not solve it (%s)", path, error)
+            makespan = flowtime = plan = None
+        horizon = makespan if makespan is not None else int(instance.lower_bounds().max())
+        result.append(
+            EvalCase(
+                case_id=f"{Path(path).stem}-{num_agents}",
+                map_name=Path(instance.map_file).stem,
+                map_file=instance.map_file,
+                obstacles=instance.grid.obstacles,
+                starts=instance.starts,
+                goals=instance.goals,
+                makespan_opt=makespan,
+                flowtime_opt=flowtime,
+                max_steps=HORIZON_FACTOR * max(horizon, 1),
+                expert_plan=plan,
+            )
+        )
+    return result
+
+
+def load_cases(
+    instances: str,
+    num_agents: int | None = None,
+    solver: str = "cbs",
+    time_limit: float = 30.0,
+    progress: bool = True,
+) -> list[EvalCase]:
+    """A split folder, or a glob of ``.scen`` files (then ``num_agents`` is required and the
+    expert's ``solver`` / ``time_limit`` give the references)."""
+    if instances.endswith(".scen") or any(ch in instances for ch in "*?["):
+        if num_agents is None:
+            raise ValueError("num_agents is required with .scen instances")
+        return cases_from_scen(instances, num_agents, solver, time_limit, progress)
+    return cases_from_split(instances, num_agents)
+
+
+def expert_for(cases: list[EvalCase]) -> ExpertPolicy:
+    """The expert policy, primed with the reference plans so it replays exactly those."""
+    return ExpertPolicy(
+        known_plans={
+            plan_key(c.obstacles, c.starts, c.goals): c.expert_plan
+            for c in cases
+            if c.expert_plan is not None
+        }
+    )
+
+
+def run_cases(
+    policy: BatchPolicy,
+    cases: list[EvalCase],
+    batch_size: int = 64,
+    seed: int = 0,
+    progress: bool = True,
+) -> list[CaseOutcome]:
+    """Roll out every case, batching cases of equal agent count and map size."""
+    groups: dict[tuple, list[int]] = defaultdict(list)
+    for index, case in enumerate(cases):
+        groups[(case.num_agents, case.obstacles.shape)].append(index)
+    outcomes: list[CaseOutcome | None] = [None] * len(cases)
+    bar = tqdm(total=len(cases), desc="rollout", unit="case", disable=not progress)
+    for members in groups.values():
+        for first in range(0, len(members), batch_size):
+            chunk = members[first : first + batch_size]
+            results = rollout(
+                policy,
+                np.stack([cases[i].obstacles for i in chunk]),
+                np.stack([cases[i].starts for i in chunk]),
+                np.stack([cases[i].goals for i in chunk]),
+                np.array([cases[i].max_steps for i in chunk]),
+                seed=seed + first,
+            )
+            for i, outcome in zip(chunk, results):
+                outcomes[i] = outcome
+            bar.update(len(chunk))
+    bar.close()
+    return outcomes  # type: ignore[return-value]
+
+
+def result_rows(cases: list[EvalCase], outcomes: list[CaseOutcome]) -> list[dict]:
+    rows = []
+    for case, outcome in zip(cases, outcomes):
+        rows.append(
+            {
+                "case_id": case.case_id,
+                "map": case.map_name,
+                "num_agents": case.num_agents,
+                "success": outcome.success,
+                "flowtime": outcome.flowtime,
+                "flowtime_opt": case.flowtime_opt,
+                "makespan": outcome.steps,
+                "makespan_opt": case.makespan_opt,
+                "shielded_moves": outcome.shielded_moves,
+                "runtime_s": round(outcome.runtime_s, 6),
+                "agents_on_goal": outcome.agents_on_goal,
+                "deadlock": outcome.deadlock,
+                "max_steps": case.max_steps,
+                "expert_solved": case.makespan_opt is not None,
+            }
+        )
+    return rows
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Success rate and flowtime increase (SPEC §5), overall and per agent count."""
+
+    def summary_of(subset: list[dict]) -> dict:
+        with_reference = [r for r in subset if r["flowtime_opt"]]
+        successful = [r for r in with_reference if r["success"]]
+        increase = [(r["flowtime"] - r["flowtime_opt"]) / r["flowtime_opt"] for r in successful]
+        increase_all = [
+            (r["flowtime"] - r["flowtime_opt"]) / r["flowtime_opt"] for r in with_reference
+        ]
+        failed = [r for r in subset if not r["success"]]
+        return {
+            "success_rate": float(np.mean([r["success"] for r in subset])) if subset else 0.0,
+            "flowtime_increase": float(np.mean(increase)) if increase else None,
+            "flowtime_increase_all": float(np.mean(increase_all)) if increase_all else None,
+            "cases": len(subset),
+            "successes": sum(r["success"] for r in subset),
+            "deadlocks": sum(r["deadlock"] for r in failed),
+            "agents_on_goal_in_failures": (
+                float(np.mean([r["agents_on_goal"] / r["num_agents"] for r in failed]))
+                if failed
+                else None
+            ),
+            "shielded_moves_per_case": float(np.mean([r["shielded_moves"] for r in subset]))
+            if subset
+            else 0.0,
+        }
+
+    summary = summary_of(rows)
+    agent_counts = sorted({r["num_agents"] for r in rows})
+    if len(agent_counts) > 1:
+        summary["by_num_agents"] = {
+            str(n): summary_of([r for r in rows if r["num_agents"] == n]) for n in agent_counts
+        }
+    return summary
+
+
+def write_outputs(
+    out_dir: str | Path,
+    cases: list[EvalCase],
+    outcomes: list[CaseOutcome],
+    extra_summary: dict | None = None,
+) -> dict:
+    """Check every rollout against the rules, then write the three files atomically."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for case, outcome in zip(cases, outcomes):
+        problems = check_paths(case.obstacles, case.starts, None, outcome.paths)
+        if problems:  # shielding guarantees validity; anything else is a bug to stop on
+            raise RuntimeError(f"{case.case_id}: rollout breaks the rules: {problems[:3]}")
+    rows = result_rows(cases, outcomes)
+    table = io.StringIO()
+    writer = csv.DictWriter(table, fieldnames=RESULT_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    lines = []
+    for case, outcome in zip(cases, outcomes):
+        lines.append(
+            json.dumps(
+                {
+                    "case_id": case.case_id,
+                    "map_file": case.map_file,
+                    "map_rows": ["".join("@" if b else "." for b in row) for row in case.obstacles],
+                    "starts": case.starts.tolist(),
+                    "goals": case.goals.tolist(),
+                    "paths": [p.tolist() for p in outcome.paths],
+                }
+            )
+        )
+    summary = {**summarize(rows), **(extra_summary or {})}
+    atomic_write_text(out_dir / "results.csv", table.getvalue())
+    atomic_write_text(out_dir / "rollouts.jsonl", "\n".join(lines) + "\n")
+    atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def evaluate_policy(
+    policy: str,
+    instances: str,
+    out_dir: str | Path,
+    num_agents: int | None = None,
+    batch_size: int = 64,
+    seed: int = 0,
+    device: str = "cpu",
+    expert_solver: str = "cbs",
+    expert_time_limit: float = 30.0,
+    progress: bool = True,
+) -> dict:
+    """``tokf-evaluate``: load the policy and the cases, roll out, check, write."""
+    from tokf.rollout.policy import load_policy
+
+    # Load the policy first: a bad name or checkpoint fails before any expert work.
+    loaded = None if policy == "expert" else load_policy(policy, device=device)
+    cases = load_cases(instances, num_agents, expert_solver, expert_time_limit, progress)
+    runner = expert_for(cases) if loaded is None else loaded
+    outcomes = run_cases(runner, cases, batch_size=batch_size, seed=seed, progress=progress)
+    return write_outputs(
+        out_dir, cases, outcomes, {"policy": str(policy), "instances": str(instances)}
+    )

@@ -1,0 +1,199 @@
+"""Policies a rollout can run, and :func:`load_policy`, the step-by-step API for embedding one.
+
+Every policy has ``reset(obstacles, goals)`` and ``act(positions) -> actions``. Both take either
+one case (``H x W``, ``N x 2``) or a batch (``B x H x W``, ``B x N x 2``); ``act`` answers in the
+same shape. Importing this module needs numpy, torch and torch_geometric only.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from tokf.world import IDLE, GridMap, Instance, communication_graph, field_of_view
+from tokf.world.step import _batched, actions_between
+
+POLICY_FORMAT = "tokf-policy/1"
+ZOO = Path(__file__).resolve().parent.parent / "zoo"
+
+
+class _BatchAxis:
+    """Accept one case or a batch in ``reset``/``act``; subclasses work on batches only."""
+
+    _single = False
+
+    def reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        goals = np.asarray(goals, dtype=np.int64)
+        self._single = goals.ndim == 2
+        goals = goals[None] if self._single else goals
+        self._reset(_batched(obstacles, goals.shape[0]), goals)
+
+    def act(self, positions: np.ndarray) -> np.ndarray:
+        positions = np.asarray(positions, dtype=np.int64)
+        actions = self._act(positions[None] if self._single else positions)
+        return actions[0] if self._single else actions
+
+    def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _act(self, positions: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class LearnedPolicy(_BatchAxis):
+    """A trained :class:`tokf.models.Policy` acting greedily (argmax) for every agent.
+
+    Each agent's action depends only on its own field of view and the messages of agents
+    within ``comm_radius``: the graph is rebuilt from the positions at every step.
+    """
+
+    def __init__(
+        self,
+        model: torch.nn.Module,
+        obs_radius: int = 5,
+        comm_radius: float = 7.0,
+        device: str | torch.device = "cpu",
+        name: str = "",
+    ) -> None:
+        self.model = model.to(device).eval()
+        self.obs_radius = obs_radius
+        self.comm_radius = comm_radius
+        self.device = torch.device(device)
+        self.name = name
+
+    def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        self.obstacles, self.goals = obstacles, goals
+
+    @torch.inference_mode()
+    def _act(self, positions: np.ndarray) -> np.ndarray:
+        batch, num_agents = positions.shape[:2]
+        observations = field_of_view(self.obstacles, positions, self.goals, self.obs_radius)
+        graph = communication_graph(positions, self.goals, self.comm_radius)
+        logits = self.model.forward_tensors(
+            torch.from_numpy(observations.reshape(batch * num_agents, *observations.shape[2:])).to(
+                self.device
+            ),
+            torch.from_numpy(graph.edge_index).to(self.device),
+            torch.from_numpy(graph.towards).to(self.device),
+        )
+        return logits.argmax(-1).cpu().numpy().reshape(batch, num_agents)
+
+
+class ExpertPolicy(_BatchAxis):
+    """The expert as a policy: plans each case with CBS at its first step, then replays it.
+
+    ``known_plans`` maps :func:`plan_key` to a ``T x N x 2`` joint plan already solved (a
+    dataset's), so that evaluation replays exactly the plans the metrics compare against.
+    """
+
+    def __init__(
+        self,
+        solver: str = "cbs",
+        time_limit: float = 30.0,
+        known_plans: dict[bytes, np.ndarray] | None = None,
+    ) -> None:
+        self.solver, self.time_limit = solver, time_limit
+        self.known_plans = known_plans or {}
+
+    def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        self.obstacles, self.goals = obstacles, goals
+        self.plans: list[np.ndarray | None] | None = None
+        self.t = 0
+
+    def _plan(self, case: int, starts: np.ndarray) -> np.ndarray | None:
+        from tokf.expert import SolverError, solve
+        from tokf.world import pad_paths
+
+        key = plan_key(self.obstacles[case], starts, self.goals[case])
+        if key not in self.known_plans:
+            try:
+                instance = Instance(GridMap(self.obstacles[case]), starts, self.goals[case])
+                solution = solve(instance, self.solver, time_limit=self.time_limit)
+                self.known_plans[key] = pad_paths(solution.paths)
+            except SolverError:
+                return None  # unsolved: the agents stay put and the case fails
+        return self.known_plans[key]
+
+    def _act(self, positions: np.ndarray) -> np.ndarray:
+        if self.plans is None:
+            self.plans = [self._plan(b, positions[b]) for b in range(len(positions))]
+        actions = np.full(positions.shape[:2], IDLE, dtype=np.int64)
+        for case, plan in enumerate(self.plans):
+            if plan is not None and self.t + 1 < len(plan):
+                actions[case] = actions_between(plan[self.t], plan[self.t + 1])
+        self.t += 1
+        return actions
+
+
+def plan_key(obstacles: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> bytes:
+    """Identify an instance by its content (map, starts, goals)."""
+    return b"|".join(
+        np.ascontiguousarray(a, dtype=np.int64).tobytes() for a in (obstacles, starts, goals)
+    )
+
+
+def save_policy_file(
+    path: str | Path, build: dict, state_dict: dict, world: dict, extra: dict | None = None
+) -> None:
+    """Write a self-contained policy file: how to build the model, its weights, its world."""
+    payload = {
+        "format": POLICY_FORMAT,
+        "build": build,
+        "state_dict": state_dict,
+        "world": world,
+        **(extra or {}),
+    }
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+def read_policy_payload(path: str | Path) -> dict:
+    """The policy part of a policy file or of a tokf training checkpoint (``.ckpt``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint not found: {path}")
+    try:
+        # weights_only: plain containers and tensors only, so nothing executes and no
+        # Lightning class needs importing.
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # noqa: BLE001 - any unpickling failure means "not ours"
+        raise ValueError(f"{path} is not a tokf policy or checkpoint: {error}") from None
+    payload = payload.get("tokf_policy", payload) if isinstance(payload, dict) else None
+    if not isinstance(payload, dict) or payload.get("format") != POLICY_FORMAT:
+        raise ValueError(f"{path} is not a tokf policy or checkpoint (no '{POLICY_FORMAT}' entry)")
+    return payload
+
+
+def load_policy(name_or_path: str | Path, device: str = "cpu") -> LearnedPolicy | ExpertPolicy:
+    """A ready policy: ``"expert"``, a shipped model's name (``tokf/zoo``), or a file path.
+
+    The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
+    """
+    from tokf.models.policy import build_policy
+
+    name = str(name_or_path)
+    if name == "expert":
+        return ExpertPolicy()
+    path = Path(name)
+    if not path.suffix and (ZOO / f"{name}.pt").is_file():
+        path = ZOO / f"{name}.pt"
+    elif not path.exists() and not path.suffix:
+        shipped = sorted(p.stem for p in ZOO.glob("*.pt"))
+        raise FileNotFoundError(
+            f"no shipped policy named {name!r} (shipped: {shipped}) and no file {path}"
+        )
+    payload = read_policy_payload(path)
+    model = build_policy(**payload["build"])
+    model.load_state_dict(payload["state_dict"])
+    world = payload.get("world", {})
+    return LearnedPolicy(
+        model,
+        obs_radius=world.get("obs_radius", 5),
+        comm_radius=world.get("comm_radius", 7.0),
+        device=device,
+        name=path.stem,
+    )

@@ -1,0 +1,98 @@
+"""Decentralized rollout of a policy over a batch of cases (SPEC §1 shielding, §5 horizon).
+
+A policy is any object with ``reset(obstacles, goals)`` and ``act(positions) -> actions``:
+learned (:class:`tokf.rollout.policy.LearnedPolicy`), the expert's replay, or a reactive one
+such as ORCA. Both calls take batched arrays here (``B x H x W``, ``B x N x 2``); the single-case
+API of :func:`tokf.load_policy` is the same object with the batch axis left out.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from tqdm import tqdm
+
+from tokf.world import IDLE, Simulator, arrival_times
+
+DEADLOCK_WINDOW = 5
+
+
+class BatchPolicy(Protocol):
+    def reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None: ...
+
+    def act(self, positions: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass
+class CaseOutcome:
+    """What happened in one case of a rollout."""
+
+    success: bool
+    steps: int  # the step the episode ended at (all on goal, or T_max)
+    flowtime: int  # sum of arrival times; agents not on their goal at the end count T_max
+    agents_on_goal: int
+    shielded_moves: int
+    deadlock: bool  # failed, and no agent moved in the last DEADLOCK_WINDOW steps
+    paths: list[np.ndarray]  # each agent's cells from t = 0 to the end of the episode
+    runtime_s: float
+
+
+def rollout(
+    policy: BatchPolicy,
+    obstacles: np.ndarray,
+    starts: np.ndarray,
+    goals: np.ndarray,
+    max_steps: np.ndarray,
+    seed: int = 0,
+    progress: bool = False,
+) -> list[CaseOutcome]:
+    """Run ``B`` cases of ``N`` agents together until each succeeds or reaches its ``max_steps``.
+
+    Every step is one forward pass of the policy over all agents of all unfinished cases.
+    Finished cases idle (their agents stay put) until the whole batch is done.
+    """
+    starts = np.asarray(starts, dtype=np.int64)
+    goals = np.asarray(goals, dtype=np.int64)
+    batch = starts.shape[0]
+    max_steps = np.broadcast_to(np.asarray(max_steps, dtype=np.int64), (batch,))
+    simulator = Simulator(obstacles, starts, goals, seed=seed)
+    policy.reset(simulator.obstacles, goals)
+    end = np.full(batch, -1, dtype=np.int64)
+    started = time.perf_counter()
+    horizon = int(max_steps.max())
+    for t in tqdm(range(horizon + 1), disable=not progress, desc="rollout", leave=False):
+        all_home = simulator.on_goal().all(axis=1)
+        finishing = (end < 0) & (all_home | (t >= max_steps))
+        end[finishing] = t
+        if (end >= 0).all():
+            break
+        actions = np.asarray(policy.act(simulator.positions), dtype=np.int64)
+        actions[end >= 0] = IDLE
+        simulator.step(actions)
+    runtime = (time.perf_counter() - started) / batch
+    trajectory = simulator.trajectory()  # T x B x N x 2
+    outcomes = []
+    for case in range(batch):
+        steps = int(end[case])
+        positions = trajectory[: steps + 1, case]
+        arrived = arrival_times(positions, goals[case])
+        on_goal = arrived >= 0
+        success = bool(on_goal.all())
+        flowtime = int(np.where(on_goal, arrived, max_steps[case]).sum())
+        moved = np.abs(np.diff(positions[-DEADLOCK_WINDOW - 1 :], axis=0)).sum()
+        outcomes.append(
+            CaseOutcome(
+                success=success,
+                steps=steps,
+                flowtime=flowtime,
+                agents_on_goal=int(on_goal.sum()),
+                shielded_moves=int(simulator.shielded_moves[case].sum()),
+                deadlock=not success and steps >= DEADLOCK_WINDOW and moved == 0,
+                paths=[positions[:, agent] for agent in range(positions.shape[1])],
+                runtime_s=runtime,
+            )
+        )
+    return outcomes

@@ -1,0 +1,135 @@
+"""Callbacks: validation by rollout, the online expert, and the wall time of every epoch."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+from lightning.pytorch import Callback, LightningModule, Trainer
+
+from tokf.rollout.evaluate import EvalCase, result_rows, run_cases, summarize
+from tokf.rollout.policy import LearnedPolicy
+from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome
+
+log = logging.getLogger(__name__)
+
+
+def _policy_of(module: LightningModule) -> LearnedPolicy:
+    return LearnedPolicy(
+        module.policy, module.hparams.obs_radius, module.hparams.comm_radius, device=module.device
+    )
+
+
+def _rollout(module: LightningModule, cases: list[EvalCase], seed: int) -> list[CaseOutcome]:
+    was_training = module.policy.training
+    try:
+        return run_cases(
+            _policy_of(module), cases, batch_size=len(cases), seed=seed, progress=False
+        )
+    finally:
+        module.policy.train(was_training)
+
+
+class RolloutValidation(Callback):
+    """At every validation, roll the policy out on the first ``num_cases`` validation cases.
+
+    Logs ``val/success_rate`` and ``val/flowtime_increase`` (the paper's Fig 7 curves); the
+    best checkpoint is chosen by the success rate.
+    """
+
+    def __init__(self, num_cases: int = 100, seed: int = 0) -> None:
+        self.num_cases, self.seed = num_cases, seed
+
+    def on_validation_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
+        if trainer.sanity_checking:
+            return
+        cases = trainer.datamodule.valid_cases[: self.num_cases]
+        summary = summarize(result_rows(cases, _rollout(pl_module, cases, self.seed)))
+        pl_module.log("val/success_rate", summary["success_rate"])
+        increase = summary["flowtime_increase"]
+        pl_module.log("val/flowtime_increase", float("nan") if increase is None else increase)
+        pl_module.log("val/deadlocks", float(summary["deadlocks"]))
+
+
+class OnlineExpert(Callback):
+    """Li et al.'s online expert (DAgger-style): learn from the states the policy gets stuck in.
+
+    Every ``every_n_epochs`` epochs, roll the policy out on ``num_cases`` training cases (a
+    different window each time). For each failure, take the state where it went wrong (the
+    start of its final standstill, or the step where the expert would have finished), have
+    the expert solve from there, and add that plan's steps to the training set.
+    """
+
+    def __init__(
+        self,
+        every_n_epochs: int = 1,
+        num_cases: int = 100,
+        time_limit: float = 2.0,
+        node_limit: int = 2000,
+        seed: int = 0,
+    ) -> None:
+        self.every_n_epochs, self.num_cases = every_n_epochs, num_cases
+        self.time_limit, self.node_limit, self.seed = time_limit, node_limit, seed
+        self.added_cases = 0
+
+    def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
+        if (trainer.current_epoch + 1) % self.every_n_epochs:
+            return
+        from tokf.expert import SolverError, solve
+        from tokf.world import GridMap, Instance, pad_paths
+
+        datamodule = trainer.datamodule
+        pool = datamodule.train_cases
+        first = (trainer.current_epoch // self.every_n_epochs * self.num_cases) % len(pool)
+        cases = [pool[(first + i) % len(pool)] for i in range(min(self.num_cases, len(pool)))]
+        started = time.perf_counter()
+        outcomes = _rollout(pl_module, cases, self.seed + trainer.current_epoch)
+        failures = added = 0
+        for case, outcome in zip(cases, outcomes):
+            if outcome.success:
+                continue
+            failures += 1
+            state = _stuck_state(np.stack(outcome.paths, axis=1), case.makespan_opt or 0)
+            try:
+                instance = Instance(GridMap(case.obstacles), state, case.goals)
+                solution = solve(
+                    instance, "cbs", time_limit=self.time_limit, node_limit=self.node_limit
+                )
+            except SolverError:
+                continue
+            if solution.makespan > 0:
+                datamodule.train_store.add(case.obstacles, pad_paths(solution.paths), case.goals)
+                added += 1
+        self.added_cases += added
+        pl_module.log("online_expert/failures", float(failures))
+        pl_module.log("online_expert/added_cases", float(self.added_cases))
+        log.info(
+            "online expert: %d/%d rollouts failed, %d cases added (%d in all), %.1f s",
+            failures,
+            len(cases),
+            added,
+            self.added_cases,
+            time.perf_counter() - started,
+        )
+
+
+def _stuck_state(positions: np.ndarray, expert_makespan: int) -> np.ndarray:
+    """Where a failed rollout (``T x N x 2``) went wrong: the start of a final standstill of
+    at least DEADLOCK_WINDOW steps, else the step at which the expert had finished."""
+    moved = np.abs(np.diff(positions, axis=0)).sum(axis=(1, 2)) > 0
+    last_move = np.flatnonzero(moved)
+    standstill_from = int(last_move[-1]) + 1 if len(last_move) else 0
+    if len(positions) - 1 - standstill_from >= DEADLOCK_WINDOW:
+        return positions[standstill_from]
+    return positions[min(expert_makespan, len(positions) - 1)]
+
+
+class EpochTimer(Callback):
+    """Logs the wall time of each training epoch (the paper's Fig 8)."""
+
+    def on_train_epoch_start(self, trainer: Trainer, pl_module: LightningModule) -> None:
+        self._started = time.perf_counter()
+
+    def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
+        pl_module.log("time/epoch_s", time.perf_counter() - self._started)

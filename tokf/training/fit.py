@@ -1,0 +1,75 @@
+"""One training run: fit, then export the best policy as a self-contained file."""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import torch
+from lightning.pytorch import Trainer
+
+from tokf.rollout.policy import read_policy_payload, save_policy_file
+from tokf.training.datamodule import ImitationDataModule
+from tokf.training.module import ImitationModule
+from tokf.world.grid import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+
+def resume_path(out_dir: str | Path, resume: bool | str) -> str | None:
+    """The checkpoint to continue from: ``True`` means ``<out_dir>/checkpoints/last.ckpt``."""
+    if resume is False or resume is None:
+        return None
+    path = Path(out_dir) / "checkpoints" / "last.ckpt" if resume is True else Path(resume)
+    if not path.is_file():
+        raise FileNotFoundError(f"cannot resume: checkpoint not found: {path}")
+    return str(path)
+
+
+def fit(
+    trainer: Trainer,
+    module: ImitationModule,
+    datamodule: ImitationDataModule,
+    out_dir: str | Path,
+    ckpt_path: str | None = None,
+) -> dict:
+    """Train; write ``<out_dir>/policy.pt`` (best by validation success rate) and ``run.json``."""
+    out_dir = Path(out_dir)
+    started = time.perf_counter()
+    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path)
+    checkpoint = trainer.checkpoint_callback
+    best = Path(checkpoint.best_model_path) if checkpoint and checkpoint.best_model_path else None
+    payload = read_policy_payload(best) if best else module.policy_payload()
+    metrics = {
+        k: float(v)
+        for k, v in trainer.callback_metrics.items()
+        if isinstance(v, torch.Tensor) and v.numel() == 1
+    }
+    summary = {
+        "best_checkpoint": str(best) if best else None,
+        "best_val_success_rate": float(checkpoint.best_model_score)
+        if checkpoint and checkpoint.best_model_score is not None
+        else None,
+        "epochs": trainer.current_epoch,
+        "train_time_s": round(time.perf_counter() - started, 1),
+        "final_metrics": metrics,
+        "thetas": module.policy.thetas(),
+    }
+    save_policy_file(
+        out_dir / "policy.pt",
+        payload["build"],
+        payload["state_dict"],
+        payload["world"],
+        {"training": summary},
+    )
+    atomic_write_text(out_dir / "run.json", json.dumps(summary, indent=2) + "\n")
+    log.info(
+        "run %s: best val success rate %s at %s; policy -> %s",
+        out_dir,
+        summary["best_val_success_rate"],
+        best,
+        out_dir / "policy.pt",
+    )
+    return summary
