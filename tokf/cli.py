@@ -125,8 +125,10 @@ def train(cfg: DictConfig) -> None:
         )
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
-    # Lightning installs its own console handler; Hydra's already prints its records.
-    logging.getLogger("lightning.pytorch").handlers.clear()
+    # Lightning installs console handlers of its own; Hydra's root handler prints once.
+    for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
+        logging.getLogger(name).handlers.clear()
+        logging.getLogger(name).propagate = True
     seed_everything(cfg.seed, workers=True)
     ckpt_path = resume_path(cfg.out_dir, cfg.resume)
     callbacks = {name: c for name, c in cfg.callbacks.items() if c is not None}

@@ -7,7 +7,7 @@ import numpy as np
 from tokf.data.dataset import case_steps, load_split
 from tokf.data.export import export_movingai, import_movingai
 from tokf.world import Simulator, communication_graph, field_of_view
-from tokf.world.step import actions_between
+from tokf.world.grid import actions_between
 
 
 def test_actions_between_known_moves():

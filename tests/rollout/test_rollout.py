@@ -114,9 +114,18 @@ def test_write_outputs_files(smoke_dataset, tmp_path):
     outcomes = run_cases(expert_for(cases), cases, progress=False)
     summary = write_outputs(tmp_path, cases, outcomes)
     header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
-    assert header[:10] == ["case_id", "map", "num_agents", "success", "flowtime",
-                           "flowtime_opt", "makespan", "makespan_opt", "shielded_moves",
-                           "runtime_s"]
+    assert header[:10] == [
+        "case_id",
+        "map",
+        "num_agents",
+        "success",
+        "flowtime",
+        "flowtime_opt",
+        "makespan",
+        "makespan_opt",
+        "shielded_moves",
+        "runtime_s",
+    ]
     lines = [json.loads(line) for line in (tmp_path / "rollouts.jsonl").read_text().splitlines()]
     assert len(lines) == len(cases)
     assert set(lines[0]) == {"case_id", "map_file", "map_rows", "starts", "goals", "paths"}
@@ -139,8 +148,12 @@ def test_policy_api_needs_no_lightning_hydra_or_wandb(tmp_path):
     from tokf.rollout.policy import save_policy_file
 
     build = {"graph": "tokf_sage", "hops": 2}
-    save_policy_file(tmp_path / "p.pt", build, build_policy(**build).state_dict(),
-                     {"obs_radius": 5, "comm_radius": 7.0})
+    save_policy_file(
+        tmp_path / "p.pt",
+        build,
+        build_policy(**build).state_dict(),
+        {"obs_radius": 5, "comm_radius": 7.0},
+    )
     script = f"""
 import sys, numpy as np, tokf
 policy = tokf.load_policy({str(tmp_path / "p.pt")!r})

@@ -17,7 +17,7 @@ from tokf.world.grid import (
     write_map,
 )
 
-MAPS = Path("/work/shared/maps")
+MAPS = Path(__file__).resolve().parents[3] / "shared" / "maps"  # shared/ beside the repo
 RANDOM_32 = MAPS / "random-32-32-10.map"
 EMPTY_8 = MAPS / "empty-8-8.map"
 needs_shared_maps = pytest.mark.skipif(

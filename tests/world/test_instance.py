@@ -10,7 +10,7 @@ import pytest
 from tokf.world import GridMap, Instance, InvalidInstanceError, read_scen, sample_instance
 from tokf.world import write_scen as write_scen_file
 
-MAPS = Path("/work/shared/maps")
+MAPS = Path(__file__).resolve().parents[3] / "shared" / "maps"  # shared/ beside the repo
 SCEN = MAPS / "random-32-32-10-random-1.scen"
 needs_shared_maps = pytest.mark.skipif(not SCEN.is_file(), reason="shared scenario not present")
 

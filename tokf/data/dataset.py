@@ -13,10 +13,9 @@ import numpy as np
 
 from tokf.data.generate import MANIFEST, SOLVER_CODES
 from tokf.data.shards import read_npz
-from tokf.world.grid import GridMap
+from tokf.world.grid import GridMap, actions_between
 from tokf.world.instance import Instance
 from tokf.world.observe import CommunicationGraph, communication_graph, field_of_view
-from tokf.world.step import actions_between
 
 _SOLVER_NAMES = {code: name for name, code in SOLVER_CODES.items()}
 

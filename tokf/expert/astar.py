@@ -85,6 +85,11 @@ class SearchSpace:
         ]
         self.num_agents = len(self.starts)
 
+    def manhattan(self, a: int, b: int) -> int:
+        ra, ca = divmod(a, self.width)
+        rb, cb = divmod(b, self.width)
+        return abs(ra - rb) + abs(ca - cb)
+
     def to_rowcol(self, path: tuple[int, ...]) -> np.ndarray:
         cells = np.asarray(path, dtype=np.int64)
         return np.stack([cells // self.width, cells % self.width], axis=1)

@@ -128,6 +128,7 @@ class CBS:
         heuristic: bool = True,
         bypass: bool = True,
         target_reasoning: bool = True,
+        rectangle_reasoning: bool = True,
         pair_node_limit: int = 64,
     ) -> None:
         self.shared = shared
@@ -138,6 +139,7 @@ class CBS:
         self.heuristic = heuristic
         self.bypass = bypass
         self.target_reasoning = target_reasoning
+        self.rectangle_reasoning = rectangle_reasoning
         self.pair_node_limit = pair_node_limit
         self.expanded = 0
         self.generated = 0
@@ -165,7 +167,14 @@ class CBS:
             f, _, _, node = open_heap[0]
             lower_bound = max(lower_bound, f)
             if not node.conflicts:
-                return CBSResult(node.paths, node.g, node.g, self.expanded, self.generated, True)
+                # The incremental conflict bookkeeping is re-checked once, from scratch.
+                node.conflicts = find_conflicts(node.paths, agents)
+                if not node.conflicts:
+                    return CBSResult(node.paths, node.g, node.g, self.expanded, self.generated,
+                                     True)
+                log.warning("cbs: incremental conflict detection missed %s", node.conflicts[0])
+                node.classes = None
+                continue
             if self.node_limit is not None and self.expanded >= self.node_limit:
                 break
             if time.perf_counter() > shared.deadline:
@@ -197,14 +206,14 @@ class CBS:
                 return [node]
             if node.classes is None:
                 self._classify(node)
-            best = min(
-                range(len(node.conflicts)), key=lambda i: (node.classes[i], node.conflicts[i][3], i)
-            )
+            best = min(range(len(node.conflicts)), key=lambda i: self._priority(node, i))
             conflict = node.conflicts[best]
             children = []
             adopted = False
-            for agent, constraint in self._branches(conflict):
-                chain = Chain(next(shared.serials), constraint, node.chains[agent])
+            for agent, constraints in self._split(node, conflict):
+                chain = node.chains[agent]
+                for constraint in constraints:
+                    chain = Chain(next(shared.serials), constraint, chain)
                 old = node.paths[agent]
                 result = shared.plan(agent, chain, cat, old)
                 if result.path is None:
@@ -233,6 +242,25 @@ class CBS:
                 children.append(child)
             if not adopted:
                 return children
+
+    def _priority(self, node: Node, i: int) -> tuple:
+        """Cardinal first; then conflicts that rectangle reasoning can split; then earliest."""
+        kind, a1, a2, t, x, _ = node.conflicts[i]
+        rect = 1
+        if self.rectangle_reasoning and kind == VERTEX_C:
+            space = self.shared.space
+            if (space.manhattan(space.starts[a1], x) == t
+                    and space.manhattan(space.starts[a2], x) == t):
+                rect = 0
+        return (node.classes[i], rect, t, i)
+
+    def _split(self, node: Node, conflict: tuple) -> list[tuple[int, list[tuple]]]:
+        """The children's new constraints: rectangle barriers where they apply, else a branch."""
+        if self.rectangle_reasoning and conflict[0] == VERTEX_C:
+            barriers = rectangle_barriers(self.shared.space, node.paths, conflict)
+            if barriers is not None:
+                return barriers
+        return [(agent, [constraint]) for agent, constraint in self._branches(conflict)]
 
     def _branches(self, conflict: tuple) -> list[tuple[int, tuple]]:
         kind, a1, a2, t, x, y = conflict
@@ -305,12 +333,86 @@ class CBS:
             heuristic=False,
             bypass=self.bypass,
             target_reasoning=self.target_reasoning,
+            rectangle_reasoning=self.rectangle_reasoning,
         )
         result = sub.run()
         base = len(node.paths[i]) + len(node.paths[j]) - 2
         if result.solved:
             return result.cost - base
         return max(0, result.lower_bound - base)
+
+
+def _position(path: tuple[int, ...], t: int) -> int:
+    return path[t] if t < len(path) else path[-1]
+
+
+def rectangle_barriers(
+    space: SearchSpace, paths: list[tuple[int, ...]], conflict: tuple
+) -> list[tuple[int, list[tuple]]] | None:
+    """Rectangle reasoning (Li et al. 2019) for a vertex conflict, from the agents' starts.
+
+    Both agents reach the conflict cell ``v`` Manhattan-optimally from their starts, entering the
+    rectangle spanned by ``R_s`` (the starts' inner corner) and ``R_g`` from different sides.
+    Flip the axes so that both move towards larger rows and columns; say agent 1 starts on the
+    rectangle's first row (entering from the left) and agent 2 on its first column (from the top).
+    Barrier 1 is the last column, barrier 2 the last row, each cell ``x`` at time
+    ``|start - x|_1``. An agent that stands on its barrier at that time got there monotonically
+    from its start, i.e. crossed the rectangle left-to-right (resp. top-to-bottom); two such
+    crossings share a cell, at the same time since ``|s1 - R_s| = |s2 - R_s|``, so they conflict.
+    Hence every solution obeys at least one barrier and the split is sound; it makes progress
+    because both current paths break their barrier (checked). Returns None when no rectangle.
+    """
+    _, a1, a2, t, v, _ = conflict
+    width = space.width
+    s1, s2 = space.starts[a1], space.starts[a2]
+    if space.manhattan(s1, v) != t or space.manhattan(s2, v) != t:
+        return None
+    (r1, c1), (r2, c2), (rv, cv) = divmod(s1, width), divmod(s2, width), divmod(v, width)
+    signs = []
+    for d1, d2 in ((rv - r1, rv - r2), (cv - c1, cv - c2)):
+        if d1 * d2 < 0 or (d1 == 0 and d2 == 0):
+            return None
+        signs.append(1 if d1 > 0 or d2 > 0 else -1)
+    sr, sc = signs
+    # Work in flipped coordinates where both agents move towards larger rows and columns.
+    p1, p2, pv = (sr * r1, sc * c1), (sr * r2, sc * c2), (sr * rv, sc * cv)
+    rs = (max(p1[0], p2[0]), max(p1[1], p2[1]))
+    if p1[0] == rs[0] and p2[1] == rs[1]:
+        left, top = a1, a2
+    elif p2[0] == rs[0] and p1[1] == rs[1]:
+        left, top = a2, a1
+    else:
+        return None
+    sl, st = space.starts[left], space.starts[top]
+    g1, g2 = divmod(space.goals[a1], width), divmod(space.goals[a2], width)
+    goal_corner = (min(sr * g1[0], sr * g2[0]), min(sc * g1[1], sc * g2[1]))
+    candidates = [pv]
+    if goal_corner[0] >= pv[0] and goal_corner[1] >= pv[1] and goal_corner != pv:
+        candidates.insert(0, goal_corner)
+    height = space.height
+    for rg in candidates:
+        # Barrier of the agent entering from the left: the last column; from the top: last row.
+        b_left = [(r, rg[1]) for r in range(rs[0], rg[0] + 1)]
+        b_top = [(rg[0], c) for c in range(rs[1], rg[1] + 1)]
+        out = []
+        for agent, start, border in ((left, sl, b_left), (top, st, b_top)):
+            cons = []
+            broken = False
+            for fr, fc in border:
+                r, c = sr * fr, sc * fc
+                if not (0 <= r < height and 0 <= c < width):
+                    continue
+                cell = r * width + c
+                when = space.manhattan(start, cell)
+                cons.append((VERTEX, cell, when))
+                if _position(paths[agent], when) == cell:
+                    broken = True
+            if not broken:
+                break
+            out.append((agent, cons))
+        else:
+            return out
+    return None
 
 
 def min_weight_vertex_cover(weights: dict[tuple[int, int], int], exact_size: int = 10) -> int:

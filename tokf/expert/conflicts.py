@@ -14,7 +14,7 @@ VERTEX_C, EDGE_C, TARGET_C = 0, 1, 2
 
 
 def find_conflicts(paths: list[tuple[int, ...]], agents: list[int]) -> list[tuple]:
-    """All vertex, edge and target conflicts among ``agents`` (at most one per cell and time).
+    """All vertex, edge and target conflicts among ``agents`` (every pair, every time).
 
     An agent whose path has ended stays at its last cell; the scan stops at the longest path,
     after which nobody moves (goals are distinct, so parked agents never collide).
@@ -25,30 +25,31 @@ def find_conflicts(paths: list[tuple[int, ...]], agents: list[int]) -> list[tupl
     plist = [paths[a] for a in agents]
     k = len(agents)
     for t in range(horizon):
-        occupied: dict[int, int] = {}
-        moves: dict[tuple[int, int], int] = {}
+        occupied: dict[int, list[int]] = {}
+        moves: dict[tuple[int, int], list[int]] = {}
         for j in range(k):
             path = plist[j]
             last = lasts[j]
             cell = path[t] if t <= last else path[last]
-            other = occupied.get(cell)
-            if other is None:
-                occupied[cell] = j
+            here = occupied.get(cell)
+            if here is None:
+                occupied[cell] = [j]
             else:
-                a, b = agents[other], agents[j]
-                if t >= lasts[other]:
-                    out.append((TARGET_C, a, b, t, cell, cell))
-                elif t >= last:
-                    out.append((TARGET_C, b, a, t, cell, cell))
-                else:
-                    out.append((VERTEX_C, a, b, t, cell, cell))
+                for other in here:
+                    a, b = agents[other], agents[j]
+                    if t >= lasts[other]:
+                        out.append((TARGET_C, a, b, t, cell, cell))
+                    elif t >= last:
+                        out.append((TARGET_C, b, a, t, cell, cell))
+                    else:
+                        out.append((VERTEX_C, a, b, t, cell, cell))
+                here.append(j)
             if 0 < t <= last:
                 prev = path[t - 1]
                 if prev != cell:
-                    other = moves.get((cell, prev))
-                    if other is not None:
+                    for other in moves.get((cell, prev), ()):
                         out.append((EDGE_C, agents[other], agents[j], t, cell, prev))
-                    moves[(prev, cell)] = j
+                    moves.setdefault((prev, cell), []).append(j)
     return out
 
 

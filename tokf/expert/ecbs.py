@@ -94,7 +94,11 @@ class ECBS:
                 heapq.heappush(focal_heap, (len(node.conflicts), node.g, serial, node))
             _, _, serial, node = heapq.heappop(focal_heap)
             if not node.conflicts:
-                return ECBSResult(node.paths, node.g, lb_min, self.expanded, True)
+                node.conflicts = find_conflicts(node.paths, agents)
+                if not node.conflicts:
+                    return ECBSResult(node.paths, node.g, lb_min, self.expanded, True)
+                heapq.heappush(focal_heap, (len(node.conflicts), node.g, serial, node))
+                continue
             if self.node_limit is not None and self.expanded >= self.node_limit:
                 return ECBSResult(None, None, lb_min, self.expanded, False)
             if time.perf_counter() > shared.deadline:

@@ -243,8 +243,8 @@ def summarize(rows: list[dict]) -> dict:
             "flowtime_increase": float(np.mean(increase)) if increase else None,
             "flowtime_increase_all": float(np.mean(increase_all)) if increase_all else None,
             "cases": len(subset),
-            "successes": sum(r["success"] for r in subset),
-            "deadlocks": sum(r["deadlock"] for r in failed),
+            "successes": int(sum(r["success"] for r in subset)),
+            "deadlocks": int(sum(r["deadlock"] for r in failed)),
             "agents_on_goal_in_failures": (
                 float(np.mean([r["agents_on_goal"] / r["num_agents"] for r in failed]))
                 if failed
@@ -297,9 +297,10 @@ def write_outputs(
             )
         )
     summary = {**summarize(rows), **(extra_summary or {})}
+    summary_text = json.dumps(summary, indent=2) + "\n"  # before any write: all or nothing
     atomic_write_text(out_dir / "results.csv", table.getvalue())
     atomic_write_text(out_dir / "rollouts.jsonl", "\n".join(lines) + "\n")
-    atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    atomic_write_text(out_dir / "summary.json", summary_text)
     return summary
 
 

@@ -13,7 +13,8 @@ import numpy as np
 import torch
 
 from tokf.world import IDLE, GridMap, Instance, communication_graph, field_of_view
-from tokf.world.step import _batched, actions_between
+from tokf.world.grid import actions_between
+from tokf.world.step import _batched
 
 POLICY_FORMAT = "tokf-policy/1"
 ZOO = Path(__file__).resolve().parent.parent / "zoo"

@@ -43,7 +43,7 @@ def fit(
     best = Path(checkpoint.best_model_path) if checkpoint and checkpoint.best_model_path else None
     payload = read_policy_payload(best) if best else module.policy_payload()
     metrics = {
-        k: float(v)
+        k: None if torch.isnan(v) else float(v)
         for k, v in trainer.callback_metrics.items()
         if isinstance(v, torch.Tensor) and v.numel() == 1
     }

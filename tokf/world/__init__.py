@@ -3,7 +3,14 @@
 Plain NumPy; nothing here knows of torch.
 """
 
-from tokf.world.grid import ACTION_NAMES, ACTIONS, IDLE, GridMap, MapFormatError
+from tokf.world.grid import (
+    ACTION_NAMES,
+    ACTIONS,
+    IDLE,
+    GridMap,
+    MapFormatError,
+    actions_between,
+)
 from tokf.world.instance import (
     Instance,
     InvalidInstanceError,
@@ -14,7 +21,7 @@ from tokf.world.instance import (
 from tokf.world.observe import CommunicationGraph, communication_graph, field_of_view
 from tokf.world.paths import arrival_times, check_paths, pad_paths, trim_paths
 from tokf.world.simulator import Simulator
-from tokf.world.step import StepResult, actions_between, joint_move_conflicts, shield
+from tokf.world.step import StepResult, joint_move_conflicts, shield
 
 __all__ = [
     "ACTIONS",

@@ -275,3 +275,16 @@ def largest_component(obstacles: np.ndarray) -> np.ndarray:
     if best_size == 0:
         return np.zeros((height, width), dtype=bool)
     return (np.array(label, dtype=np.int32) == best_label).reshape(height, width)
+
+
+# Action of a unit displacement (dr, dc), indexed by (dr + 1) * 3 + (dc + 1).
+_ACTION_OF_DELTA = np.full(9, -1, dtype=np.int64)
+_ACTION_OF_DELTA[(ACTIONS[:, 0] + 1) * 3 + ACTIONS[:, 1] + 1] = np.arange(len(ACTIONS))
+
+
+def actions_between(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """The actions that move agents from ``before`` to ``after`` (any leading shape x 2)."""
+    delta = np.asarray(after, dtype=np.int64) - np.asarray(before, dtype=np.int64)
+    if np.abs(delta).sum(-1).max(initial=0) > 1:
+        raise ValueError("positions differ by more than one move")
+    return _ACTION_OF_DELTA[(delta[..., 0] + 1) * 3 + delta[..., 1] + 1]

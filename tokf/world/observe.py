@@ -31,22 +31,22 @@ def field_of_view(
     height, width = obstacles.shape[1:]
     radius = int(obs_radius)
     fov = 2 * radius + 1
-    window = np.arange(fov)
 
-    padded_obstacles = np.pad(
-        obstacles, ((0, 0), (radius, radius), (radius, radius)), constant_values=True
-    )
-    occupancy = np.zeros((batch, height + 2 * radius, width + 2 * radius), dtype=bool)
+    # One padded uint8 stack per case: obstacles (the border reads as obstacle), an empty goal
+    # channel and the agents; every agent's window is then one gather from a sliding view.
+    padded = np.zeros((batch, 3, height + 2 * radius, width + 2 * radius), dtype=np.uint8)
+    padded[:, OBSTACLE_CHANNEL] = 1
+    padded[:, OBSTACLE_CHANNEL, radius : radius + height, radius : radius + width] = obstacles
     case_index = np.broadcast_to(np.arange(batch)[:, None], (batch, num_agents))
-    occupancy[case_index, positions[..., 0] + radius, positions[..., 1] + radius] = True
-
-    # Window of agent (b, n) in padded coordinates starts at its own position.
-    rows = positions[..., 0, None, None] + window[:, None]  # B x N x fov x 1
-    cols = positions[..., 1, None, None] + window[None, :]  # B x N x 1 x fov
-    cases = np.arange(batch)[:, None, None, None]
-    observation = np.zeros((batch, num_agents, 3, fov, fov), dtype=np.uint8)
-    observation[:, :, OBSTACLE_CHANNEL] = padded_obstacles[cases, rows, cols]
-    observation[:, :, AGENT_CHANNEL] = occupancy[cases, rows, cols]
+    padded[case_index, AGENT_CHANNEL, positions[..., 0] + radius, positions[..., 1] + radius] = 1
+    windows = np.lib.stride_tricks.sliding_window_view(padded, (fov, fov), axis=(2, 3))
+    # windows[b, ch, r, c] is the fov x fov window centred on map cell (r, c) of case b.
+    observation = windows[
+        case_index[..., None],
+        np.arange(3),
+        positions[..., 0, None],
+        positions[..., 1, None],
+    ]  # B x N x 3 x fov x fov, a copy
     observation[:, :, AGENT_CHANNEL, radius, radius] = 0  # the agent itself is not "other"
 
     offset = goals - positions
@@ -85,15 +85,32 @@ def communication_graph(
     if positions.ndim == 2:
         positions, goals = positions[None], goals[None]
     batch, num_agents = positions.shape[:2]
-    # Dense B x N x N distances: for the sizes we simulate (N up to a few hundred per case)
-    # this is a few MB and far faster than any spatial index in Python.
-    displacement = positions[:, None, :, :] - positions[:, :, None, :]  # [b, i, j] = p_j - p_i
-    squared = (displacement**2).sum(-1)
-    adjacent = squared <= comm_radius**2
+    # Dense B x N x N squared distances, one coordinate at a time and in the narrowest integer
+    # type that holds them: for the sizes we simulate (N up to a few hundred per case) this is
+    # a few MB and far faster than any spatial index in Python.
+    extent = int(np.abs(positions).max(initial=0))
+    small = np.int16 if extent < 90 else np.int32 if extent < 23_000 else np.int64
+    rows = positions[..., 0].astype(small)
+    cols = positions[..., 1].astype(small)
+    d_rows = rows[:, None, :] - rows[:, :, None]  # [b, i, j] = r_j - r_i
+    d_cols = cols[:, None, :] - cols[:, :, None]
+    squared = d_rows * d_rows
+    squared += d_cols * d_cols
+    # Integer squared distances: d <= r^2 exactly when d <= floor(r^2); no float temporaries.
+    limit = min(int(np.floor(comm_radius**2)), int(np.iinfo(small).max)) if comm_radius >= 0 else -1
+    adjacent = squared <= limit
     adjacent[:, np.arange(num_agents), np.arange(num_agents)] = False
-    case, target, source = np.nonzero(adjacent)
-    edge_displacement = displacement[case, target, source]
-    to_goal = (goals - positions)[case, target]
-    towards = (edge_displacement * to_goal).sum(-1) >= 0
-    edge_index = np.stack([case * num_agents + source, case * num_agents + target])
+    # Flat index of [b, i, j] is (b * N + i) * N + j: sorted by case, target, source.
+    flat = np.flatnonzero(adjacent)
+    target_node = flat // num_agents
+    source_node = target_node - target_node % num_agents + flat % num_agents
+    edge_displacement = np.stack(
+        [d_rows.reshape(-1)[flat], d_cols.reshape(-1)[flat]], axis=-1
+    ).astype(np.int64)
+    to_goal = (goals - positions).reshape(-1, 2)
+    towards = (
+        edge_displacement[:, 0] * to_goal[target_node, 0]
+        + edge_displacement[:, 1] * to_goal[target_node, 1]
+    ) >= 0
+    edge_index = np.stack([source_node, target_node])
     return CommunicationGraph(edge_index, edge_displacement, towards, batch * num_agents)

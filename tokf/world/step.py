@@ -67,46 +67,52 @@ def shield(
     case_index = np.broadcast_to(np.arange(batch)[:, None], (batch, num_agents))
     blocked = ~on_map
     blocked[on_map] = obstacles[case_index[on_map], rows[on_map], cols[on_map]]
-    moving = (actions != IDLE) & ~blocked
-    shielded = (actions != IDLE) & blocked
+    moving = ((actions != IDLE) & ~blocked).ravel()
+    shielded = ((actions != IDLE) & blocked).ravel()
 
     here = _cell_ids(positions, height, width).ravel()
-    there = _cell_ids(np.where(moving[..., None], target, positions), height, width).ravel()
-    moving = moving.ravel()
-    shielded = shielded.ravel()
+    # A mover's target never changes; an agent whose move is overridden stays at ``here``.
+    there = np.where(moving, _cell_ids(target, height, width).ravel(), here)
+    agents = np.arange(here.size)
     total_cells = batch * height * width
     # Who stands where now: -1 for empty cells. Current positions are distinct, so it's a map.
     occupant = np.full(total_cells, -1, dtype=np.int64)
-    occupant[here] = np.arange(here.size)
+    occupant[here] = agents
+    # What a round asks of the cells, computed once: the occupant of each agent's target
+    # (itself for an idle agent), whether that occupant would swap with it, and the number of
+    # movers still claiming each cell (kept up to date as moves are overridden).
+    ahead = occupant[there]
+    has_ahead = (ahead >= 0) & moving
+    ahead_or_self = np.where(has_ahead, ahead, agents)
+    mutual = has_ahead & (there[ahead_or_self] == here)
+    claims = np.bincount(there[moving], minlength=total_cells)
 
     while True:
-        dest = np.where(moving, there, here)
         # Swaps: i moves into j's cell while j moves into i's.
-        other = occupant[dest]
-        swap = moving & (other >= 0) & (other != np.arange(dest.size))
-        swap[swap] = moving[other[swap]] & (dest[other[swap]] == here[swap])
-        # Vertex conflicts: count the claims on every destination cell.
-        claims = np.bincount(dest, minlength=total_cells)
-        contested = moving & (claims[dest] > 1)
+        swap = mutual & moving & moving[ahead_or_self]
+        # Vertex conflicts: the movers into i's target, plus its occupant if that one stays.
+        occupant_stays = has_ahead & ~moving[ahead_or_self]
+        contested = moving & (claims[there] + occupant_stays > 1)
         if not (swap.any() or contested.any()):
             break
         losers = swap.copy()
         if contested.any():
             # Movers into a cell whose occupant stays (idle, blocked or just shielded) all lose;
             # among the rest, the mover with the smallest random key wins its cell.
-            occupant_stays = np.zeros(dest.size, dtype=bool)
-            occ = occupant[dest]
-            has_occ = contested & (occ >= 0)
-            occupant_stays[has_occ] = ~moving[occ[has_occ]]
             losers |= contested & occupant_stays
             free_claim = contested & ~occupant_stays
             if free_claim.any():
                 # A random permutation gives distinct keys, so exactly one claimant wins.
-                key = rng.permutation(dest.size).astype(np.float64)
-                key[~free_claim] = np.inf
-                best = np.full(total_cells, np.inf)
-                np.minimum.at(best, dest[free_claim], key[free_claim])
-                losers |= free_claim & (key > best[dest])
+                key = rng.permutation(here.size)
+                claimants = np.flatnonzero(free_claim)
+                cells = there[claimants]
+                # Sort the claimants by cell, then key: the first of each cell wins.
+                order = np.lexsort((key[claimants], cells))
+                cells = cells[order]
+                first = np.ones(cells.size, dtype=bool)
+                first[1:] = cells[1:] != cells[:-1]
+                losers[claimants[order[~first]]] = True
+        np.subtract.at(claims, there[losers & moving], 1)
         moving &= ~losers
         shielded |= losers
 

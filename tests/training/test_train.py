@@ -1,0 +1,112 @@
+"""End-to-end: tokf-train on the smoke data, resume, then tokf-evaluate the checkpoint."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+import torch
+from conftest import REPO
+from test_cli import run
+
+from tokf.rollout.policy import load_policy, read_policy_payload
+
+
+@pytest.fixture(scope="module")
+def smoke_data_dir(smoke_dataset, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("train") / "smoke"
+    shutil.copytree(smoke_dataset, folder)
+    return folder
+
+
+@pytest.mark.parametrize("model", ["cnn_only", "gso", "sage", "tokf_sage"])
+def test_every_model_trains_and_evaluates(model, smoke_data_dir, tmp_path):
+    out = tmp_path / "run"
+    result = run(
+        "tokf-train",
+        "experiment=smoke",
+        f"model={model}",
+        "logger=csv",
+        f"data_dir={smoke_data_dir}",
+        f"out_dir={out}",
+        "model.hops=2",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    checkpoints = sorted(p.name for p in (out / "checkpoints").iterdir())
+    assert checkpoints == ["best.ckpt", "last.ckpt"]  # no '=' in the names
+    summary = json.loads((out / "run.json").read_text())
+    assert summary["epochs"] == 2 and 0 <= summary["best_val_success_rate"] <= 1
+    if model == "tokf_sage":
+        assert set(summary["thetas"]) == {"layer0/theta_towards", "layer0/theta_backwards"}
+    payload = read_policy_payload(out / "checkpoints" / "best.ckpt")
+    assert payload["build"]["graph"] == {"cnn_only": "none"}.get(model, model)
+
+    evaluation = tmp_path / "eval"
+    result = run(
+        "tokf-evaluate",
+        f"policy={out / 'checkpoints' / 'best.ckpt'}",
+        f"instances={smoke_data_dir / 'test'}",
+        f"out_dir={evaluation}",
+        "progress=false",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert json.loads((evaluation / "summary.json").read_text())["cases"] == 3
+
+
+def test_resume_continues_from_last_checkpoint(smoke_data_dir, tmp_path):
+    out = tmp_path / "run"
+    common = [
+        "experiment=smoke",
+        "model=sage",
+        "logger=csv",
+        f"data_dir={smoke_data_dir}",
+        f"out_dir={out}",
+        "online_expert=false",
+    ]
+    assert run("tokf-train", *common, "trainer.max_epochs=1").returncode == 0
+    resumed = run("tokf-train", *common, "trainer.max_epochs=2", "resume=true")
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert "Restored all states" in resumed.stderr
+    assert json.loads((out / "run.json").read_text())["epochs"] == 2
+    policy = load_policy(out / "policy.pt")
+    assert sum(p.numel() for p in policy.model.parameters()) > 0
+
+
+def test_wandb_logger_runs_offline(smoke_data_dir, tmp_path):
+    out = tmp_path / "run"
+    result = run(
+        "tokf-train",
+        "experiment=smoke",
+        "model=tokf_sage",
+        "model.hops=1",
+        f"data_dir={smoke_data_dir}",
+        f"out_dir={out}",
+        "trainer.max_epochs=1",
+        "online_expert=false",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert list((out / "wandb").glob("offline-run-*"))
+
+
+def test_train_errors_are_clear(tmp_path):
+    missing = run(
+        "tokf-train",
+        "experiment=smoke",
+        f"data_dir={tmp_path / 'none'}",
+        f"out_dir={tmp_path / 'run'}",
+        "logger=csv",
+    )
+    assert missing.returncode == 2 and "no dataset at" in missing.stderr
+    no_ckpt = run(
+        "tokf-train",
+        "experiment=smoke",
+        f"out_dir={tmp_path / 'fresh'}",
+        "logger=csv",
+        "resume=true",
+    )
+    assert no_ckpt.returncode == 2 and "cannot resume" in no_ckpt.stderr
+    typo = run("tokf-train", "experiment=smoke", "model.hopz=2")
+    assert typo.returncode != 0 and "hopz" in typo.stderr
+    assert torch.__version__.startswith("2.13")
+    assert (REPO / "conf" / "train.yaml").exists()
