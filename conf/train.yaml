@@ -44,6 +44,7 @@ module:
   max_epochs: ${trainer.max_epochs}
   obs_radius: ${world.obs_radius}
   comm_radius: ${world.comm_radius}
+  channels_last: true   # CPU convolution layout (same results, ~1.4x faster here)
 
 hydra:
   job:

@@ -3,7 +3,7 @@
 experiment_name: cpu
 data_name: cpu
 trainer:
-  max_epochs: 20
+  max_epochs: 14
 callbacks:
   rollout_validation:
     num_cases: 100

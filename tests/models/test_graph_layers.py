@@ -59,7 +59,10 @@ def test_sampling_is_uniform_without_replacement() -> None:
 
 def test_sampling_is_deterministic_for_a_seed() -> None:
     edge_index, _ = random_graph(20, 300)
-    draw = lambda seed: sample_neighbours(edge_index, 20, 3, torch.Generator().manual_seed(seed))  # noqa: E731
+
+    def draw(seed: int) -> torch.Tensor:
+        return sample_neighbours(edge_index, 20, 3, torch.Generator().manual_seed(seed))
+
     assert torch.equal(draw(7), draw(7))
     assert not torch.equal(draw(7), draw(8))
 

@@ -9,7 +9,7 @@ import importlib
 import logging
 import sys
 
-SUITES = ("world", "expert", "data")
+SUITES = ("world", "expert", "data", "train")
 
 
 def main() -> None:

@@ -29,6 +29,13 @@ VERTEX, EDGE, LENGTH_GT, RANGE = 0, 1, 2, 3
 
 # Packing (time, conflicts) into one int keeps the per-state bookkeeping to int comparisons.
 _NC_BITS = 1 << 24
+# Bit layout of the low level's packed heap entries (see space_time_astar).
+_IDX_BITS, _T_BITS, _NC_BITS_N = 24, 20, 20
+_IDX_MASK = (1 << _IDX_BITS) - 1
+_T_MASK = (1 << _T_BITS) - 1
+_NC_MASK = (1 << _NC_BITS_N) - 1
+_NC_SHIFT = _IDX_BITS + _T_BITS
+_F_SHIFT = _NC_SHIFT + _NC_BITS_N
 
 
 @dataclass(frozen=True)
@@ -266,16 +273,23 @@ def space_time_astar(
     h0 = max(h[start], min_end)
     if start == goal and min_end == 0:
         return LowLevelResult((start,), 0, 0)
-    heap = [(h0, 0, 0, 0, False)]
+    # A heap entry is one int, ((f * 2^20 + conflicts) * 2^20 + (2^20 - 1 - t)) * 2^24 + index:
+    # int comparisons are much cheaper than tuple comparisons, and the order is the same
+    # (f, then fewer conflicts, then larger t, then creation order).
+    heap = [((h0 << _F_SHIFT) | (_T_MASK << _IDX_BITS))]
+    terminals: set[int] = set()
     best = {start: 0}
     expansions = 0
     heappush, heappop = heapq.heappush, heapq.heappop
     while heap:
-        f, nc, _, idx, terminal = heappop(heap)
+        entry = heappop(heap)
+        idx = entry & _IDX_MASK
         cell = cells[idx]
         t = times[idx]
-        if terminal:
-            return LowLevelResult(_reconstruct(cells, parents, idx), f, expansions)
+        if idx in terminals:
+            return LowLevelResult(_reconstruct(cells, parents, idx), entry >> _F_SHIFT,
+                                  expansions)
+        nc = (entry >> _NC_SHIFT) & _NC_MASK
         key = (t if t < t_cap else t_cap) * n + cell
         if best[key] != t * _NC_BITS + nc:
             continue  # superseded by a better copy of the same state
@@ -315,21 +329,25 @@ def space_time_astar(
             if v == goal and cell != goal and nt >= min_end:
                 # Arriving for good: a separate terminal entry, since whether the goal state is
                 # final depends on how it was entered (a wait does not count as an arrival).
+                tidx = len(cells)
                 cells.append(v)
                 times.append(nt)
                 parents.append(idx)
+                terminals.add(tidx)
                 tnc = nnc + (cat.future(goal, nt, own) if cat is not None else 0)
-                heappush(heap, (nt, tnc, -nt, len(cells) - 1, True))
+                heappush(heap, (((nt << _NC_BITS_N) | tnc) << _T_BITS | (_T_MASK - nt))
+                         << _IDX_BITS | tidx)
             nkey = ntk * n + v
             val = nt * _NC_BITS + nnc
             old = best.get(nkey)
             if old is not None and old <= val:
                 continue
             best[nkey] = val
+            heappush(heap, ((((nt + hv) << _NC_BITS_N) | nnc) << _T_BITS | (_T_MASK - nt))
+                     << _IDX_BITS | len(cells))
             cells.append(v)
             times.append(nt)
             parents.append(idx)
-            heappush(heap, (nt + hv, nnc, -nt, len(cells) - 1, False))
     return LowLevelResult(None, 0, expansions)
 
 

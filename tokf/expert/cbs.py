@@ -287,7 +287,7 @@ class CBS:
                     # l1 > t always costs a1 more (it arrived at or before t).
                     first = True
                     mdd2 = shared.mdd(a2, node.chains[a2], c2)
-                    second = t <= c2 and mdd2[t] == {x}
+                    second = t <= c2 and all_paths_visit(shared.space.neighbours, mdd2, x, t)
                 else:
                     first = False
                     second = False
@@ -323,7 +323,17 @@ class CBS:
         return min_weight_vertex_cover(weights)
 
     def _pair_weight(self, node: Node, i: int, j: int) -> int:
-        """Extra cost of the optimal two-agent plan for ``i`` and ``j`` under node's constraints."""
+        """Extra cost of the optimal two-agent plan for ``i`` and ``j`` under node's constraints.
+
+        Pairs whose MDDs hold a conflict-free combination are independent (weight 0) and skip the
+        two-agent search.
+        """
+        shared = self.shared
+        ci, cj = len(node.paths[i]) - 1, len(node.paths[j]) - 1
+        mdd_i = shared.mdd(i, node.chains[i], ci)
+        mdd_j = shared.mdd(j, node.chains[j], cj)
+        if not mdds_dependent(shared.space.neighbours, mdd_i, mdd_j):
+            return 0
         sub = CBS(
             self.shared,
             [i, j],
@@ -340,6 +350,52 @@ class CBS:
         if result.solved:
             return result.cost - base
         return max(0, result.lower_bound - base)
+
+
+def all_paths_visit(neighbours: list[tuple[int, ...]], mdd: list[set[int]], cell: int, t: int) -> bool:
+    """Whether every path of ``mdd`` visits ``cell`` at some time ``>= t``.
+
+    Then keeping the agent off ``cell`` from ``t`` on costs it more: the target conflict's
+    second branch is cardinal too.
+    """
+    if not mdd[-1]:
+        return False
+    frontier = mdd[t] - {cell}
+    for level in mdd[t + 1:]:
+        if not frontier:
+            return True
+        frontier = {v for u in frontier for v in neighbours[u] if v in level and v != cell}
+    return not frontier
+
+
+def mdds_dependent(neighbours: list[tuple[int, ...]], mdd1: list[set[int]],
+                   mdd2: list[set[int]]) -> bool:
+    """Whether no pair of paths in the two MDDs is conflict-free (joint MDD search, DG of CBSH).
+
+    The shorter agent stays at its goal after its last level. Edge constraints are not
+    re-checked between levels, which can only make the answer "independent" more often, i.e.
+    keeps the heuristic admissible.
+    """
+    if not mdd1[-1] or not mdd2[-1]:
+        return False  # an empty MDD says nothing; stay admissible
+    last1, last2 = len(mdd1) - 1, len(mdd2) - 1
+    horizon = max(last1, last2)
+    frontier = {(u1, u2) for u1 in mdd1[0] for u2 in mdd2[0] if u1 != u2}
+    for t in range(horizon):
+        if not frontier:
+            return True
+        nxt1 = mdd1[t + 1] if t < last1 else None
+        nxt2 = mdd2[t + 1] if t < last2 else None
+        new: set[tuple[int, int]] = set()
+        for u1, u2 in frontier:
+            opts1 = [v for v in neighbours[u1] if v in nxt1] if nxt1 is not None else (u1,)
+            opts2 = [v for v in neighbours[u2] if v in nxt2] if nxt2 is not None else (u2,)
+            for v1 in opts1:
+                for v2 in opts2:
+                    if v1 != v2 and not (v1 == u2 and v2 == u1):
+                        new.add((v1, v2))
+        frontier = new
+    return not frontier
 
 
 def _position(path: tuple[int, ...], t: int) -> int:

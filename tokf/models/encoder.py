@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import torch
 from torch import Tensor, nn
 
 LI_CHANNELS = (3, 32, 32, 64, 64, 128)
@@ -54,11 +55,21 @@ class LiCNN(nn.Module):
             raise ValueError(f"fov {fov} is too small for {len(pool_after)} 2x2 max-pools")
         self.features = nn.Sequential(*layers)
         self.linear = nn.Linear(channels[-1] * side * side, out_dim)
+        self.channels_last = False
+
+    def use_channels_last(self) -> LiCNN:
+        """Run the convolutions in channels-last layout (faster on CPU with oneDNN); the
+        result is the same."""
+        self.features.to(memory_format=torch.channels_last)
+        self.channels_last = True
+        return self
 
     def forward(self, observation: Tensor) -> Tensor:
         leading = observation.shape[:-3]
         x = observation.reshape(-1, *observation.shape[-3:])
         if not x.is_floating_point():
             x = x.float()
+        if self.channels_last:
+            x = x.contiguous(memory_format=torch.channels_last)
         x = self.features(x).flatten(1)
         return self.linear(x).reshape(*leading, self.out_dim)

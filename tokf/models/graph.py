@@ -19,6 +19,7 @@ from torch_geometric.nn.conv.gcn_conv import gcn_norm
 
 GraphKind = Literal["none", "gso", "sage", "tokf_sage"]
 GRAPH_KINDS = ("none", "gso", "sage", "tokf_sage")
+THETA_MIN = 1e-3
 
 
 def sample_neighbours(
@@ -128,8 +129,11 @@ class TOKFSAGEConv(MessagePassing):
 
     def edge_scale(self, towards: Tensor) -> Tensor:
         """The per-edge factor :math:`s_{ij}` for a ``towards`` mask (E bool)."""
-        total = self.theta_towards + self.theta_backwards
-        return torch.where(towards, 2 * self.theta_towards, 2 * self.theta_backwards) / total
+        # θ stay positive (clamped at THETA_MIN): the factors need θ_t + θ_b > 0, and a
+        # negative θ would flip the sign of messages instead of weighting them.
+        theta_t = self.theta_towards.clamp(min=THETA_MIN)
+        theta_b = self.theta_backwards.clamp(min=THETA_MIN)
+        return torch.where(towards, 2 * theta_t, 2 * theta_b) / (theta_t + theta_b)
 
     def forward(
         self,

@@ -27,10 +27,13 @@ class ImitationModule(LightningModule):
         max_epochs: int = 100,
         obs_radius: int = 5,
         comm_radius: float = 7.0,
+        channels_last: bool = True,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
         self.policy = build_policy(**model)
+        if channels_last:  # same numbers, a faster layout for CPU convolutions
+            self.policy.encoder.use_channels_last()
 
     def forward(self, batch) -> torch.Tensor:
         return self.policy(batch)

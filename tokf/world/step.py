@@ -121,19 +121,6 @@ def shield(
     return StepResult(new_positions, executed, shielded.reshape(batch, num_agents))
 
 
-# Action of a unit displacement (dr, dc), indexed by (dr + 1) * 3 + (dc + 1).
-_ACTION_OF_DELTA = np.full(9, -1, dtype=np.int64)
-_ACTION_OF_DELTA[(ACTIONS[:, 0] + 1) * 3 + ACTIONS[:, 1] + 1] = np.arange(len(ACTIONS))
-
-
-def actions_between(before: np.ndarray, after: np.ndarray) -> np.ndarray:
-    """The actions that move agents from ``before`` to ``after`` (any leading shape x 2)."""
-    delta = np.asarray(after, dtype=np.int64) - np.asarray(before, dtype=np.int64)
-    if np.abs(delta).sum(-1).max(initial=0) > 1:
-        raise ValueError("positions differ by more than one move")
-    return _ACTION_OF_DELTA[(delta[..., 0] + 1) * 3 + delta[..., 1] + 1]
-
-
 def joint_move_conflicts(obstacles: np.ndarray, before: np.ndarray, after: np.ndarray) -> list[str]:
     """Describe every rule a single joint move of one case breaks (empty list: valid).
 

@@ -1,0 +1,198 @@
+"""Training and rollout benchmarks: agent-samples/s, agent-steps/s, peak memory.
+
+    python -m tokf.bench train [--threads 2] [--steps 30]
+
+Training: forward + backward + Adam step at a batch of 64 cases-at-a-step (10 agents each,
+so 640 agent-samples), per model family, on batches drawn from an ExpertStepStore over random
+20x20 expert plans; variants of the default model side by side: eager fp32, channels_last,
+bf16 autocast, torch.compile. Loader: the cost of assembling one batch. Rollout: the
+decentralized rollout of TOKF K=3 (observations + graph + forward + shielding) at 10 agents x
+256 cases on 20x20 and 100 agents x 16 cases on 32x32. Peak RSS of each part is measured in
+a fresh subprocess.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+import torch
+
+BATCH = 64
+
+
+def _store(num_cases: int = 64, seed: int = 0):
+    from tokf.data.steps import ExpertStepStore
+    from tokf.expert import solve
+    from tokf.world import GridMap, pad_paths, sample_instance
+
+    rng = np.random.default_rng(seed)
+    store = ExpertStepStore()
+    while store.num_cases < num_cases:
+        grid = GridMap.random(20, 20, 0.1, rng)
+        instance = sample_instance(grid, 10, rng)
+        solution = solve(instance, time_limit=5)
+        store.add(grid.obstacles, pad_paths(solution.paths), instance.goals)
+    return store
+
+
+def _timed(function, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - started)
+    return statistics.median(times)
+
+
+def train_throughput(graph: str, hops: int, variant: str, steps: int, store) -> float:
+    """Agent-samples per second of a full optimisation step."""
+    from tokf.models.policy import build_policy
+
+    model = build_policy(graph=graph, hops=hops)
+    if variant in ("channels_last", "bf16+channels_last"):
+        model = model.to(memory_format=torch.channels_last)
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+    forward = model
+    if variant == "compile":
+        forward = torch.compile(model)
+    autocast = (
+        torch.autocast("cpu", dtype=torch.bfloat16)
+        if variant.startswith("bf16")
+        else contextlib.nullcontext()
+    )
+    rng = np.random.default_rng(0)
+    batches = [store[rng.choice(len(store), BATCH, replace=False).tolist()] for _ in range(4)]
+    if "channels_last" in variant:
+        for b in batches:
+            b.x = b.x.float().contiguous(memory_format=torch.channels_last)
+
+    def step(batch):
+        with autocast:
+            logits = forward(batch)
+            loss = torch.nn.functional.cross_entropy(logits.float(), batch.y)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+
+    for batch in batches:  # warm-up (and compilation)
+        step(batch)
+    counter = iter(range(10**9))
+    seconds = _timed(lambda: step(batches[next(counter) % len(batches)]), steps)
+    return BATCH * 10 / seconds
+
+
+def loader_seconds(store, repeats: int = 50) -> float:
+    rng = np.random.default_rng(1)
+    return _timed(lambda: store[rng.choice(len(store), BATCH, replace=False).tolist()], repeats)
+
+
+def rollout_throughput(num_agents: int, num_cases: int, size: int, steps: int) -> float:
+    """Agent-steps per second of the batched decentralized rollout of TOKF K=3."""
+    from tokf.models.policy import build_policy
+    from tokf.rollout.policy import LearnedPolicy
+    from tokf.rollout.rollout import rollout
+    from tokf.world import GridMap, sample_instance
+
+    rng = np.random.default_rng(0)
+    grids = [GridMap.random(size, size, 0.1, rng) for _ in range(num_cases)]
+    instances = [sample_instance(g, num_agents, rng) for g in grids]
+    policy = LearnedPolicy(build_policy("tokf_sage", hops=3))
+    arguments = (
+        policy,
+        np.stack([g.obstacles for g in grids]),
+        np.stack([i.starts for i in instances]),
+        np.stack([i.goals for i in instances]),
+        np.full(num_cases, steps),
+    )
+    rollout(*arguments[:4], np.full(num_cases, 2))  # warm-up
+    seconds = _timed(lambda: rollout(*arguments), 3)
+    return num_agents * num_cases * steps / seconds
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _child(part: str, threads: int, steps: int) -> dict:
+    torch.set_num_threads(threads)
+    if part == "train":
+        store = _store(16)
+        rate = train_throughput("tokf_sage", 3, "fp32", steps, store)
+        return {"rate": rate, "peak_rss_mb": _peak_rss_mb()}
+    rate = rollout_throughput(100, 16, 32, steps)
+    return {"rate": rate, "peak_rss_mb": _peak_rss_mb()}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--threads", type=int, default=torch.get_num_threads())
+    parser.add_argument("--steps", type=int, default=20, help="timed steps per measurement")
+    parser.add_argument("--child", choices=["train", "rollout"], help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(_child(args.child, args.threads, args.steps)))
+        return
+    torch.set_num_threads(args.threads)
+    print(f"torch {torch.__version__}, {args.threads} threads, batch {BATCH} cases x 10 agents")
+    store = _store()
+    print("\ntraining throughput, agent-samples/s (median step, fp32 eager):")
+    for graph, hops in (("none", 1), ("gso", 3), ("sage", 2), ("sage", 3), ("tokf_sage", 3)):
+        rate = train_throughput(graph, hops, "fp32", args.steps, store)
+        print(f"  {graph:<10} K={hops}: {rate:8,.0f}")
+    print("\ndefault model (tokf_sage K=3), variants side by side:")
+    base = None
+    for variant in ("fp32", "channels_last", "bf16", "bf16+channels_last", "compile"):
+        try:
+            rate = train_throughput("tokf_sage", 3, variant, args.steps, store)
+        except Exception as error:  # noqa: BLE001 - report and go on with the others
+            print(f"  {variant:<18} failed: {type(error).__name__}: {error}")
+            continue
+        base = base or rate
+        print(f"  {variant:<18} {rate:8,.0f}  ({rate / base:.2f}x)")
+    batch_seconds = loader_seconds(store)
+    step_seconds = BATCH * 10 / train_throughput("tokf_sage", 3, "fp32", args.steps, store)
+    print(
+        f"\nloader: {batch_seconds * 1000:.2f} ms per batch of {BATCH} steps = "
+        f"{batch_seconds / (batch_seconds + step_seconds):.1%} of a training step"
+    )
+    print("\nrollout throughput (tokf_sage K=3, untrained, fixed 40 steps), agent-steps/s:")
+    for agents, cases, size in ((10, 256, 20), (100, 16, 32)):
+        rate = rollout_throughput(agents, cases, size, 40)
+        print(f"  {agents:3d} agents x {cases:3d} cases on {size}x{size}: {rate:9,.0f}")
+    print("\npeak RSS (fresh processes):")
+    for part in ("train", "rollout"):
+        output = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tokf.bench.train",
+                "--child",
+                part,
+                "--threads",
+                str(args.threads),
+                "--steps",
+                "5",
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        figures = json.loads(output.strip().splitlines()[-1])
+        label = (
+            "training tokf_sage K=3 at batch 64"
+            if part == "train"
+            else "rollout 100 agents x 16 cases"
+        )
+        print(f"  {label}: {figures['peak_rss_mb']:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()
