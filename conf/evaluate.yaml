@@ -9,6 +9,7 @@ out_dir: ???
 batch_size: 64        # cases rolled out together (one forward pass per step for all)
 seed: 0               # shielding's tie-breaks
 device: cpu
+sampling: null        # SAGE kinds: full | sample neighbours at evaluation (null: as trained)
 progress: true
 expert:               # for .scen files: the reference T* and FT*
   solver: cbs

@@ -159,6 +159,7 @@ def evaluate(cfg: DictConfig) -> None:
         expert_solver=cfg.expert.solver,
         expert_time_limit=cfg.expert.time_limit,
         progress=cfg.progress,
+        eval_sampling=cfg.sampling,
     )
     flowtime = summary["flowtime_increase"]
     log.info(

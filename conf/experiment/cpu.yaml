@@ -3,7 +3,7 @@
 experiment_name: cpu
 data_name: cpu
 trainer:
-  max_epochs: 14
+  max_epochs: 7
 callbacks:
   rollout_validation:
     num_cases: 100

@@ -45,7 +45,9 @@ def check_plan(instance: Instance, paths: list[np.ndarray]) -> None:
         assert len(set(cells)) == len(cells), f"vertex conflict at t={t}: {cells}"
         if t > 0:
             for i, j in itertools.combinations(range(len(paths)), 2):
-                swap = at(i, t) == at(j, t - 1) and at(j, t) == at(i, t - 1) and at(i, t) != at(j, t)
+                swap = (
+                    at(i, t) == at(j, t - 1) and at(j, t) == at(i, t - 1) and at(i, t) != at(j, t)
+                )
                 assert not swap, f"agents {i} and {j} swap at t={t}"
 
 
@@ -100,8 +102,11 @@ def joint_optimum(instance: Instance) -> int:
         for nxt in itertools.product(*options):
             if len(set(nxt)) < k:
                 continue
-            if any(nxt[i] == pos[j] and nxt[j] == pos[i] and i != j
-                   for i in range(k) for j in range(i + 1, k)):
+            if any(
+                nxt[i] == pos[j] and nxt[j] == pos[i] and i != j
+                for i in range(k)
+                for j in range(i + 1, k)
+            ):
                 continue
             for ndone in settle_options(nxt, done):
                 state = (nxt, ndone)
@@ -164,8 +169,9 @@ def test_bottleneck_forces_a_wait():
     sol = solve(inst)
     check_plan(inst, sol.paths)
     assert sol.sum_of_costs == joint_optimum(inst)
-    lone = [int(inst.grid.distance_from(tuple(g))[tuple(s)]) for s, g in
-            zip(inst.starts, inst.goals)]
+    lone = [
+        int(inst.grid.distance_from(tuple(g))[tuple(s)]) for s, g in zip(inst.starts, inst.goals)
+    ]
     assert sol.sum_of_costs == sum(lone) + 1
 
 
@@ -190,8 +196,15 @@ def test_agent_leaves_its_goal_and_comes_back():
 def test_json_dict_is_plain():
     inst = make("...\n...", [(0, 0), (1, 2)], [(1, 2), (0, 0)])
     d = solve(inst).to_json_dict()
-    assert set(d) >= {"paths", "sum_of_costs", "makespan", "solver", "optimal", "runtime_s",
-                      "suboptimality_bound"}
+    assert set(d) >= {
+        "paths",
+        "sum_of_costs",
+        "makespan",
+        "solver",
+        "optimal",
+        "runtime_s",
+        "suboptimality_bound",
+    }
     assert isinstance(d["paths"][0][0][0], int) and isinstance(d["sum_of_costs"], int)
     assert d["solver"] == "cbs" and d["optimal"] is True
 
@@ -202,7 +215,7 @@ def test_unknown_solver():
         solve(inst, solver="magic")
 
 
-# -- random instances against the joint search ------------------------------------------------------
+# -- random instances against the joint search ---------------------------------------------
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -211,8 +224,11 @@ def test_cbs_is_optimal_on_random_small_maps(seed):
         sol = solve(inst, solver="cbs", time_limit=20)
         assert isinstance(sol, Solution)
         check_plan(inst, sol.paths)
-        assert sol.sum_of_costs == joint_optimum(inst), (inst.grid.to_rows(), inst.starts,
-                                                         inst.goals)
+        assert sol.sum_of_costs == joint_optimum(inst), (
+            inst.grid.to_rows(),
+            inst.starts,
+            inst.goals,
+        )
         assert sol.lower_bound == sol.sum_of_costs
         assert sol.sum_of_costs == sum(len(p) - 1 for p in sol.paths)
         assert sol.makespan == max(len(p) - 1 for p in sol.paths)
@@ -243,7 +259,7 @@ def test_cbs_on_medium_instances_is_valid():
         assert sol.sum_of_costs >= int(inst.lower_bounds().sum())
 
 
-# -- limits and determinism -------------------------------------------------------------------------
+# -- limits and determinism ----------------------------------------------------------------
 
 
 def _hard_instance() -> Instance:
@@ -276,3 +292,33 @@ def test_deterministic():
             b = solve(inst, solver=solver)
             assert [p.tolist() for p in a.paths] == [p.tolist() for p in b.paths]
             assert a.high_level_nodes == b.high_level_nodes
+
+
+def test_every_improvement_keeps_cbs_optimal():
+    """Switching off each CBSH2 improvement must not change the optimal sum of costs."""
+    from tokf.expert.astar import SearchSpace
+    from tokf.expert.cbs import CBS, Deadline, Shared
+
+    variants = [
+        {},
+        {"heuristic": False},
+        {"bypass": False},
+        {"target_reasoning": False},
+        {"rectangle_reasoning": False},
+    ]
+    checked = 0
+    for inst in itertools.chain(random_instances(10, 1), _medium_instances(8, 22, 12)):
+        costs = set()
+        for options in variants:
+            space = SearchSpace(inst)
+            shared = Shared(space, time.perf_counter() + 2)
+            agents = list(range(space.num_agents))
+            try:
+                result = CBS(shared, agents, [None] * len(agents), None, 100, **options).run()
+            except Deadline:
+                continue
+            if result.solved:  # (some tiny random maps are unsolvable: no verdict there)
+                costs.add(result.cost)
+        assert len(costs) <= 1, costs
+        checked += len(costs)
+    assert checked >= 10

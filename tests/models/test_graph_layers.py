@@ -190,3 +190,37 @@ def test_gso_matches_the_dense_filter(taps: int) -> None:
     expected = sum(torch.linalg.matrix_power(shift, k) @ x @ gso.tap(k) for k in range(taps))
     torch.testing.assert_close(gso(x, edge_index), expected + gso.lin.bias)
     torch.testing.assert_close(gso(x, edge_index)[2], x[2] @ gso.tap(0) + gso.lin.bias)
+
+
+def test_root_weight_layer_by_hand() -> None:
+    """σ(W_r x_i + W · mean_j s_ij x_j + b), normalised; isolated nodes keep W_r x_i + b."""
+    conv = TOKFSAGEConv(2, 2, weighted=True, theta_towards=0.75, theta_backwards=0.25,
+                        root_weight=True)
+    with torch.no_grad():
+        conv.lin.weight.copy_(torch.eye(2))
+        conv.lin_root.weight.copy_(2 * torch.eye(2))
+        conv.bias.zero_()
+    x = torch.tensor([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    # Node 0 hears node 1 (towards, factor 1.5) and node 2 (backwards, factor 0.5).
+    edge_index = torch.tensor([[1, 2], [0, 0]])
+    towards = torch.tensor([True, False])
+    out = conv(x, edge_index, towards)
+    node0 = torch.tensor([2.0, 0.0]) + (1.5 * x[1] + 0.5 * x[2]) / 2
+    assert torch.allclose(out[0], node0 / node0.norm())
+    assert torch.allclose(out[1], x[1])  # isolated: 2 x_1, normalised
+    assert torch.allclose(out[2], x[2] / x[2].norm())
+
+
+def test_root_weight_tokf_equals_sage_when_thetas_match() -> None:
+    torch.manual_seed(3)
+    tokf = TOKFSAGEConv(4, 3, weighted=True, theta_towards=0.8, theta_backwards=0.8,
+                        root_weight=True)
+    sage = TOKFSAGEConv(4, 3, weighted=False, root_weight=True)
+    sage.load_state_dict({k: v for k, v in tokf.state_dict().items() if "theta" not in k})
+    x = torch.randn(6, 4)
+    edge_index = torch.tensor([[0, 1, 2, 3, 4, 5, 1], [1, 0, 1, 2, 2, 0, 5]])
+    towards = torch.tensor([True, False, True, False, False, True, True])
+    assert torch.allclose(tokf(x, edge_index, towards), sage(x, edge_index))
+    with torch.no_grad():
+        tokf.theta_backwards.fill_(0.1)
+    assert not torch.allclose(tokf(x, edge_index, towards), sage(x, edge_index))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import inspect
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import torch
@@ -120,12 +121,11 @@ def test_builder_sizes_and_head() -> None:
 
 
 def test_builder_keywords_are_the_hydra_config_names() -> None:
-    names = list(inspect.signature(build_policy).parameters)
-    assert names == [
-        "graph", "hops", "fov", "cnn_channels", "knowledge_dim", "hidden_dim", "graph_out_dim",
-        "num_samples", "eval_sampling", "weighted_layers", "theta_towards", "theta_backwards",
-        "head_hidden", "seed",
-    ]  # fmt: skip
+    import yaml
+
+    config = Path(__file__).resolve().parents[2] / "conf" / "model" / "tokf_sage.yaml"
+    keys = set(yaml.safe_load(config.read_text()))
+    assert keys == set(inspect.signature(build_policy).parameters)
 
 
 def test_models_import_without_lightning_hydra_or_wandb() -> None:

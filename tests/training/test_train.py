@@ -52,6 +52,13 @@ def test_every_model_trains_and_evaluates(model, smoke_data_dir, tmp_path):
     )
     assert result.returncode == 0, result.stderr[-3000:]
     assert json.loads((evaluation / "summary.json").read_text())["cases"] == 3
+    if model == "tokf_sage":  # neighbour sampling at evaluation, instead of all neighbours
+        result = run("tokf-evaluate", f"policy={out / 'policy.pt'}", "sampling=sample",
+                     f"instances={smoke_data_dir / 'test'}", f"out_dir={evaluation}",
+                     "progress=false")
+        assert result.returncode == 0, result.stderr[-3000:]
+        summary = json.loads((evaluation / "summary.json").read_text())
+        assert summary["eval_sampling"] == "sample"
 
 
 def test_resume_continues_from_last_checkpoint(smoke_data_dir, tmp_path):

@@ -36,7 +36,12 @@ def make_env(agents: int, size: int, density: float, obs_radius: int, seed: int)
 
 
 def time_setting(
-    agents: int, size: int, density: float, obs_radius: int, seed: int, repeats: int,
+    agents: int,
+    size: int,
+    density: float,
+    obs_radius: int,
+    seed: int,
+    repeats: int,
     budget_s: float,
 ) -> dict:
     env = make_env(agents, size, density, obs_radius, seed)

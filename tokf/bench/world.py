@@ -228,17 +228,27 @@ def format_table(results: list[TokfResult], pogema: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m tokf.bench world", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m tokf.bench world",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--batches", default="1,16,256", help="comma-separated batch sizes B")
     parser.add_argument("--repeats", type=int, help="timed runs per measurement (5; quick 3)")
     parser.add_argument("--budget", type=float, help="seconds per timed run (0.5; quick 0.15)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="fewer, shorter runs")
-    parser.add_argument("--pogema-python", type=Path, default=DEFAULT_POGEMA_VENV / "bin/python",
-                        help="the interpreter of POGEMA's virtual environment")
-    parser.add_argument("--setup-pogema", action="store_true",
-                        help=f"create that environment (pogema=={POGEMA_VERSION}) first")
+    parser.add_argument(
+        "--pogema-python",
+        type=Path,
+        default=DEFAULT_POGEMA_VENV / "bin/python",
+        help="the interpreter of POGEMA's virtual environment",
+    )
+    parser.add_argument(
+        "--setup-pogema",
+        action="store_true",
+        help=f"create that environment (pogema=={POGEMA_VERSION}) first",
+    )
     parser.add_argument("--no-pogema", action="store_true", help="skip POGEMA")
     parser.add_argument("--profile", action="store_true", help="cProfile the largest setting")
     parser.add_argument("--json", type=Path, help="also write the results here")
@@ -273,8 +283,10 @@ def main(argv: list[str] | None = None) -> None:
     if "error" in pogema:
         print(f"POGEMA: not available: {pogema['error']}")
     else:
-        print(f"POGEMA {pogema['pogema']} (numpy {pogema['numpy']}): one env at a time, "
-              "so its rate is the same for every B")
+        print(
+            f"POGEMA {pogema['pogema']} (numpy {pogema['numpy']}): one env at a time, "
+            "so its rate is the same for every B"
+        )
     print(format_table(results, pogema))
     if "results" in pogema:
         rates = {(r["agents"], r["size"]): r["agent_steps_per_s"] for r in pogema["results"]}
@@ -284,8 +296,10 @@ def main(argv: list[str] | None = None) -> None:
             )
             ratio = best.agent_steps_per_s / rates[(agents, size)]
             verdict = "meets" if ratio >= TARGET_RATIO else "misses"
-            print(f"{label} best tokf/POGEMA = {ratio:.1f}x at B={best.batch} "
-                  f"({verdict} the {TARGET_RATIO:g}x target)")
+            print(
+                f"{label} best tokf/POGEMA = {ratio:.1f}x at B={best.batch} "
+                f"({verdict} the {TARGET_RATIO:g}x target)"
+            )
 
     if args.profile:
         label, agents, size = SETTINGS[-1]

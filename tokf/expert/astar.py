@@ -70,19 +70,21 @@ class SearchSpace:
         self.num_cells = self.height * self.width
         blocked = grid.obstacles.ravel().tolist()
         neighbours: list[tuple[int, ...]] = []
+        # The world's action order (up, left, down, right), then wait: a fixed order keeps the
+        # search deterministic.
+        moves = ACTIONS[:4].tolist()
+        height, width = self.height, self.width
         for cell in range(self.num_cells):
-            r, c = divmod(cell, self.width)
+            if blocked[cell]:
+                neighbours.append(())
+                continue
+            r, c = divmod(cell, width)
             out = []
-            if not blocked[cell]:
-                # The world's action order (up, left, down, right), then wait: fixed order keeps
-                # the search deterministic.
-                for dr, dc in ACTIONS[:4].tolist():
-                    rr, cc = r + dr, c + dc
-                    if 0 <= rr < self.height and 0 <= cc < self.width:
-                        n = rr * self.width + cc
-                        if not blocked[n]:
-                            out.append(n)
-                out.append(cell)
+            for dr, dc in moves:
+                rr, cc = r + dr, c + dc
+                if 0 <= rr < height and 0 <= cc < width and not blocked[rr * width + cc]:
+                    out.append(rr * width + cc)
+            out.append(cell)
             neighbours.append(tuple(out))
         self.neighbours = neighbours
         self.starts = [int(r) * self.width + int(c) for r, c in instance.starts.tolist()]
@@ -287,8 +289,7 @@ def space_time_astar(
         cell = cells[idx]
         t = times[idx]
         if idx in terminals:
-            return LowLevelResult(_reconstruct(cells, parents, idx), entry >> _F_SHIFT,
-                                  expansions)
+            return LowLevelResult(_reconstruct(cells, parents, idx), entry >> _F_SHIFT, expansions)
         nc = (entry >> _NC_SHIFT) & _NC_MASK
         key = (t if t < t_cap else t_cap) * n + cell
         if best[key] != t * _NC_BITS + nc:
@@ -335,16 +336,21 @@ def space_time_astar(
                 parents.append(idx)
                 terminals.add(tidx)
                 tnc = nnc + (cat.future(goal, nt, own) if cat is not None else 0)
-                heappush(heap, (((nt << _NC_BITS_N) | tnc) << _T_BITS | (_T_MASK - nt))
-                         << _IDX_BITS | tidx)
+                heappush(
+                    heap,
+                    (((nt << _NC_BITS_N) | tnc) << _T_BITS | (_T_MASK - nt)) << _IDX_BITS | tidx,
+                )
             nkey = ntk * n + v
             val = nt * _NC_BITS + nnc
             old = best.get(nkey)
             if old is not None and old <= val:
                 continue
             best[nkey] = val
-            heappush(heap, ((((nt + hv) << _NC_BITS_N) | nnc) << _T_BITS | (_T_MASK - nt))
-                     << _IDX_BITS | len(cells))
+            heappush(
+                heap,
+                ((((nt + hv) << _NC_BITS_N) | nnc) << _T_BITS | (_T_MASK - nt)) << _IDX_BITS
+                | len(cells),
+            )
             cells.append(v)
             times.append(nt)
             parents.append(idx)
@@ -484,8 +490,9 @@ def _focal_astar(
     return LowLevelResult(None, 0, expansions)
 
 
-def _count(cat: ConflictTable, agent: int, goal: int, own: tuple[int, ...], u: int, v: int,
-           t: int) -> int:
+def _count(
+    cat: ConflictTable, agent: int, goal: int, own: tuple[int, ...], u: int, v: int, t: int
+) -> int:
     """Conflicts of the move ``u -> v`` arriving at ``t`` with the paths in ``cat`` but ``own``."""
     n = cat.n
     out = cat.vertex.get(t * n + v, 0)
@@ -568,9 +575,12 @@ def build_mdd(space: SearchSpace, agent: int, table: ConstraintTable, cost: int)
         keep = set()
         for u in levels[t]:
             for v in nbrs[u]:
-                if v in later and not (t == cost - 1 and u == goal and v == goal):
-                    if not table.blocks(u, v, t + 1, n):
-                        keep.add(u)
-                        break
+                if (
+                    v in later
+                    and not (t == cost - 1 and u == goal and v == goal)
+                    and not table.blocks(u, v, t + 1, n)
+                ):
+                    keep.add(u)
+                    break
         levels[t] = keep
     return levels

@@ -3,14 +3,19 @@
 * conflict classification with MDDs (cardinal > semi-cardinal > non-cardinal), cardinal first;
 * bypassing: a child with the parent's cost and fewer conflicts replaces the parent's path;
 * an admissible high-level heuristic from the weighted dependency graph (WDG, Li et al. 2019):
-  the edge weights are the extra cost of an optimal two-agent CBS under the node's constraints,
-  and the heuristic is an edge-weighted minimum vertex cover of that graph;
+  pairs whose MDDs admit a conflict-free combination (the joint-MDD test of DG) weigh 0, the
+  others the extra cost of an optimal two-agent CBS under the node's constraints (cached by the
+  pair's constraint sets); the heuristic is an edge-weighted minimum vertex cover of that graph
+  (exact on components of up to 10 agents, a matching bound beyond);
 * target reasoning (Li et al. 2021): a conflict with an agent parked at its goal splits on that
   agent's path length (``l > t``) versus keeping the other agent off the goal from ``t`` on;
-* rectangle reasoning is not implemented (see the notes in the bench's report).
+* rectangle reasoning (Li et al. 2019) for agents that reach the conflict Manhattan-optimally
+  from their starts, with barrier constraints (see :func:`rectangle_barriers`). The generalised
+  (MDD-singleton) rectangles and corridor reasoning of CBSH2-RTC are not implemented.
 
-The high level is best first on ``f = g + h`` (ties: fewer conflicts, then creation order), with
-``h`` computed lazily when a node is first popped, so the order is deterministic.
+Conflicts are chosen cardinal first, then target conflicts, then rectangle ones, then the
+latest. The high level is best first on ``f = g + h`` (ties: fewer conflicts, then creation
+order), with ``h`` computed lazily when a node is first popped; everything is deterministic.
 """
 
 from __future__ import annotations
@@ -74,7 +79,11 @@ class Shared:
         return mdd
 
     def plan(
-        self, agent: int, chain: Chain | None, cat: ConflictTable, own: tuple[int, ...],
+        self,
+        agent: int,
+        chain: Chain | None,
+        cat: ConflictTable,
+        own: tuple[int, ...],
         weight: float = 1.0,
     ):
         """Low-level search for ``agent``, breaking ties against the other paths in ``cat``."""
@@ -104,6 +113,8 @@ class Node:
 
 
 class CBSResult:
+    """What one CBS search ends with: the paths (None if unsolved) and its proven bound."""
+
     __slots__ = ("paths", "cost", "lower_bound", "expanded", "generated", "solved")
 
     def __init__(self, paths, cost, lower_bound, expanded, generated, solved):
@@ -170,8 +181,9 @@ class CBS:
                 # The incremental conflict bookkeeping is re-checked once, from scratch.
                 node.conflicts = find_conflicts(node.paths, agents)
                 if not node.conflicts:
-                    return CBSResult(node.paths, node.g, node.g, self.expanded, self.generated,
-                                     True)
+                    return CBSResult(
+                        node.paths, node.g, node.g, self.expanded, self.generated, True
+                    )
                 log.warning("cbs: incremental conflict detection missed %s", node.conflicts[0])
                 node.classes = None
                 continue
@@ -224,8 +236,7 @@ class CBS:
                 paths[agent] = result.path
                 chains = list(node.chains)
                 chains[agent] = chain
-                child = Node(chains, paths, agents, next(shared.serials), node.depth + 1,
-                             conflicts)
+                child = Node(chains, paths, agents, next(shared.serials), node.depth + 1, conflicts)
                 self.generated += 1
                 # Path-max: a child is at least as costly as its parent's f.
                 child.h = max(0, node.g + node.h - child.g)
@@ -244,15 +255,23 @@ class CBS:
                 return children
 
     def _priority(self, node: Node, i: int) -> tuple:
-        """Cardinal first; then conflicts that rectangle reasoning can split; then earliest."""
+        """Cardinal first; then target conflicts, rectangle conflicts; then the latest.
+
+        Target conflicts first (when target reasoning is on) and later conflicts before earlier
+        ones were measured on the benchmark's 40-agent maps: both cut the nodes expanded several
+        times over the (cardinality, earliest) order of CBSH.
+        """
         kind, a1, a2, t, x, _ = node.conflicts[i]
+        target = 0 if kind == TARGET_C and self.target_reasoning else 1
         rect = 1
         if self.rectangle_reasoning and kind == VERTEX_C:
             space = self.shared.space
-            if (space.manhattan(space.starts[a1], x) == t
-                    and space.manhattan(space.starts[a2], x) == t):
+            if (
+                space.manhattan(space.starts[a1], x) == t
+                and space.manhattan(space.starts[a2], x) == t
+            ):
                 rect = 0
-        return (node.classes[i], rect, t, i)
+        return (node.classes[i], target, rect, -t, i)
 
     def _split(self, node: Node, conflict: tuple) -> list[tuple[int, list[tuple]]]:
         """The children's new constraints: rectangle barriers where they apply, else a branch."""
@@ -352,7 +371,9 @@ class CBS:
         return max(0, result.lower_bound - base)
 
 
-def all_paths_visit(neighbours: list[tuple[int, ...]], mdd: list[set[int]], cell: int, t: int) -> bool:
+def all_paths_visit(
+    neighbours: list[tuple[int, ...]], mdd: list[set[int]], cell: int, t: int
+) -> bool:
     """Whether every path of ``mdd`` visits ``cell`` at some time ``>= t``.
 
     Then keeping the agent off ``cell`` from ``t`` on costs it more: the target conflict's
@@ -361,15 +382,16 @@ def all_paths_visit(neighbours: list[tuple[int, ...]], mdd: list[set[int]], cell
     if not mdd[-1]:
         return False
     frontier = mdd[t] - {cell}
-    for level in mdd[t + 1:]:
+    for level in mdd[t + 1 :]:
         if not frontier:
             return True
         frontier = {v for u in frontier for v in neighbours[u] if v in level and v != cell}
     return not frontier
 
 
-def mdds_dependent(neighbours: list[tuple[int, ...]], mdd1: list[set[int]],
-                   mdd2: list[set[int]]) -> bool:
+def mdds_dependent(
+    neighbours: list[tuple[int, ...]], mdd1: list[set[int]], mdd2: list[set[int]]
+) -> bool:
     """Whether no pair of paths in the two MDDs is conflict-free (joint MDD search, DG of CBSH).
 
     The shorter agent stays at its goal after its last level. Edge constraints are not

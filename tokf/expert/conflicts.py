@@ -57,8 +57,9 @@ def plan_is_valid(paths: list[tuple[int, ...]], agents: list[int]) -> bool:
     return not find_conflicts(paths, agents)
 
 
-def path_conflicts(agent: int, path: tuple[int, ...], table, paths: list[tuple[int, ...]],
-                   agents: list[int]) -> list[tuple]:
+def path_conflicts(
+    agent: int, path: tuple[int, ...], table, paths: list[tuple[int, ...]], agents: list[int]
+) -> list[tuple]:
     """The conflicts of ``agent`` taking ``path`` with the other agents' ``paths``.
 
     ``table`` is the :class:`~tokf.expert.astar.ConflictTable` of ``paths`` (which may still hold
@@ -73,8 +74,7 @@ def path_conflicts(agent: int, path: tuple[int, ...], table, paths: list[tuple[i
     out: list[tuple] = []
 
     def travellers(t: int, cell: int) -> list[int]:
-        return [j for j in agents
-                if j != agent and t < len(paths[j]) - 1 and paths[j][t] == cell]
+        return [j for j in agents if j != agent and t < len(paths[j]) - 1 and paths[j][t] == cell]
 
     prev = path[0]
     for t in range(1, last + 1):

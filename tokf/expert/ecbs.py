@@ -18,6 +18,8 @@ from tokf.expert.conflicts import find_conflicts, path_conflicts
 
 
 class _Node:
+    """An ECBS constraint-tree node: paths, per-agent cost lower bounds and conflicts."""
+
     __slots__ = ("chains", "paths", "lbs", "g", "lb", "conflicts", "serial")
 
     def __init__(self, chains, paths, lbs, agents, serial, conflicts=None):
@@ -31,6 +33,8 @@ class _Node:
 
 
 class ECBSResult:
+    """What the ECBS search ends with: the paths (None if unsolved) and its lower bound."""
+
     __slots__ = ("paths", "cost", "lower_bound", "expanded", "solved")
 
     def __init__(self, paths, cost, lower_bound, expanded, solved):
@@ -80,7 +84,7 @@ class ECBS:
                 return ECBSResult(None, None, lb_min, self.expanded, False)
             if open_heap[0][0] > lb_min:
                 lb_min = open_heap[0][0]
-                for lb, serial, node in open_heap:
+                for _lb, serial, node in open_heap:
                     if serial not in in_focal and serial not in expanded and node.g <= w * lb_min:
                         in_focal.add(serial)
                         heapq.heappush(focal_heap, (len(node.conflicts), node.g, serial, node))
@@ -121,8 +125,9 @@ class ECBS:
                 child_lbs = list(node.lbs)
                 # A child's bound never drops below its parent's for that agent.
                 child_lbs[agent] = max(result.lower_bound, node.lbs[agent])
-                child = _Node(child_chains, child_paths, child_lbs, agents, next(shared.serials),
-                              conflicts)
+                child = _Node(
+                    child_chains, child_paths, child_lbs, agents, next(shared.serials), conflicts
+                )
                 heapq.heappush(open_heap, (child.lb, child.serial, child))
                 if child.g <= w * lb_min:
                     in_focal.add(child.serial)

@@ -92,6 +92,12 @@ class TOKFSAGEConv(MessagePassing):
         activation: apply σ = ReLU (may be turned off for a last layer).
         normalize: L2-normalise the output rows.
         bias: learn a bias in W.
+        root_weight: GraphSAGE's self/neighbour split, ``σ(W_r x_i + W · mean_j s_ij x_j)``
+            (Hamilton et al.'s Algorithm 1, ``W · [x_i ‖ mean]``, as PyG's and DGL's SAGEConv
+            compute it), instead of one W over ``mean({x_i} ∪ {s_ij x_j})``. The mean over
+            self and neighbours dilutes an agent's own knowledge (its goal direction) with
+            each layer: measured on data=cpu, 3 such layers learn the expert's actions far
+            more slowly than the CNN alone; the split keeps the agent's own view intact.
     """
 
     def __init__(
@@ -104,9 +110,12 @@ class TOKFSAGEConv(MessagePassing):
         activation: bool = True,
         normalize: bool = True,
         bias: bool = True,
+        root_weight: bool = False,
     ) -> None:
         super().__init__(aggr="mean")
         self.in_channels, self.out_channels = in_channels, out_channels
+        self.root_weight = root_weight
+        self.lin_root = nn.Linear(in_channels, out_channels, bias=False) if root_weight else None
         self.weighted, self.activation, self.normalize = weighted, activation, normalize
         self.theta_init = (float(theta_towards), float(theta_backwards))
         self.lin = nn.Linear(in_channels, out_channels, bias=False)
@@ -120,6 +129,8 @@ class TOKFSAGEConv(MessagePassing):
     def reset_parameters(self) -> None:
         super().reset_parameters()
         self.lin.reset_parameters()
+        if self.lin_root is not None:
+            self.lin_root.reset_parameters()
         if self.bias is not None:
             nn.init.zeros_(self.bias)
         if self.weighted:
@@ -150,14 +161,22 @@ class TOKFSAGEConv(MessagePassing):
         if towards is not None:
             towards = towards.bool()
         num_nodes = x.size(0)
-        x = self.lin(x)
-        # The node's own term joins the mean as a self loop with factor 1.
-        loops = torch.arange(num_nodes, device=x.device).expand(2, -1)
-        edge_index = torch.cat([edge_index, loops], dim=1)
-        scale = None
-        if self.weighted:
-            scale = torch.cat([self.edge_scale(towards), x.new_ones(num_nodes)]).to(x.dtype)
-        out = self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
+        scale = self.edge_scale(towards) if self.weighted else None
+        if self.root_weight:
+            # Hamilton et al.'s Algorithm 1 (and PyG's / DGL's SAGEConv): the node's own
+            # features get their own weights, its neighbours' mean another.
+            root = self.lin_root(x)
+            x = self.lin(x)
+            scale = None if scale is None else scale.to(x.dtype)
+            out = root + self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
+        else:
+            x = self.lin(x)
+            # The node's own term joins the mean as a self loop with factor 1.
+            loops = torch.arange(num_nodes, device=x.device).expand(2, -1)
+            edge_index = torch.cat([edge_index, loops], dim=1)
+            if scale is not None:
+                scale = torch.cat([scale, x.new_ones(num_nodes)]).to(x.dtype)
+            out = self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
         if self.bias is not None:
             out = out + self.bias
         if self.activation:
@@ -262,6 +281,7 @@ class GraphStack(nn.Module):
         theta_towards: float = 0.5,
         theta_backwards: float = 0.5,
         activate_last: bool = True,
+        root_weight: bool = False,
         seed: int = 0,
     ) -> None:
         super().__init__()
@@ -294,6 +314,7 @@ class GraphStack(nn.Module):
                     theta_towards=theta_towards,
                     theta_backwards=theta_backwards,
                     activation=activate_last or index < hops - 1,
+                    root_weight=root_weight,
                 )
                 self.layers.append(conv)
 

@@ -69,6 +69,8 @@ def build_policy(
     theta_towards: float = 0.5,
     theta_backwards: float = 0.5,
     head_hidden: Sequence[int] = (),
+    root_weight: bool = True,
+    activate_last: bool = False,
     seed: int = 0,
 ) -> Policy:
     """A :class:`Policy` of the family from flat hyper-parameters (the Hydra model config).
@@ -89,6 +91,8 @@ def build_policy(
         weighted_layers=weighted_layers,
         theta_towards=theta_towards,
         theta_backwards=theta_backwards,
+        root_weight=root_weight,
+        activate_last=activate_last,
         seed=seed,
     )
     head = mlp_head(stack.out_dim, tuple(head_hidden))

@@ -315,15 +315,23 @@ def evaluate_policy(
     expert_solver: str = "cbs",
     expert_time_limit: float = 30.0,
     progress: bool = True,
+    eval_sampling: str | None = None,
 ) -> dict:
     """``tokf-evaluate``: load the policy and the cases, roll out, check, write."""
     from tokf.rollout.policy import load_policy
 
     # Load the policy first: a bad name or checkpoint fails before any expert work.
-    loaded = None if policy == "expert" else load_policy(policy, device=device)
+    loaded = (
+        None
+        if policy == "expert"
+        else load_policy(policy, device=device, eval_sampling=eval_sampling)
+    )
     cases = load_cases(instances, num_agents, expert_solver, expert_time_limit, progress)
     runner = expert_for(cases) if loaded is None else loaded
     outcomes = run_cases(runner, cases, batch_size=batch_size, seed=seed, progress=progress)
     return write_outputs(
-        out_dir, cases, outcomes, {"policy": str(policy), "instances": str(instances)}
+        out_dir,
+        cases,
+        outcomes,
+        {"policy": str(policy), "instances": str(instances), "eval_sampling": eval_sampling},
     )

@@ -169,10 +169,14 @@ def read_policy_payload(path: str | Path) -> dict:
     return payload
 
 
-def load_policy(name_or_path: str | Path, device: str = "cpu") -> LearnedPolicy | ExpertPolicy:
+def load_policy(
+    name_or_path: str | Path, device: str = "cpu", eval_sampling: str | None = None
+) -> LearnedPolicy | ExpertPolicy:
     """A ready policy: ``"expert"``, a shipped model's name (``tokf/zoo``), or a file path.
 
     The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
+    ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a SAGE-family policy picks
+    neighbours at evaluation.
     """
     from tokf.models.policy import build_policy
 
@@ -188,7 +192,10 @@ def load_policy(name_or_path: str | Path, device: str = "cpu") -> LearnedPolicy 
             f"no shipped policy named {name!r} (shipped: {shipped}) and no file {path}"
         )
     payload = read_policy_payload(path)
-    model = build_policy(**payload["build"])
+    build = dict(payload["build"])
+    if eval_sampling is not None:
+        build["eval_sampling"] = eval_sampling
+    model = build_policy(**build)
     model.load_state_dict(payload["state_dict"])
     world = payload.get("world", {})
     return LearnedPolicy(
