@@ -134,9 +134,10 @@ def train(cfg: DictConfig) -> None:
     callbacks = {name: c for name, c in cfg.callbacks.items() if c is not None}
     if not cfg.online_expert:
         callbacks.pop("online_expert", None)
+    loggers = [instantiate(logger) for logger in cfg.logger.values() if logger is not None]
     trainer = instantiate(
         cfg.trainer,
-        logger=instantiate(cfg.logger),
+        logger=loggers,
         callbacks=[instantiate(c) for c in callbacks.values()],
     )
     fit(trainer, instantiate(cfg.module), instantiate(cfg.datamodule), cfg.out_dir, ckpt_path)
