@@ -3,32 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
-from conftest import REPO, SHARED_MAPS
+from support import SHARED_MAPS, run
 
 from tokf.data.dataset import read_manifest
 from tokf.world import check_paths, read_scen
 
-BIN = Path(sys.executable).parent
 SCEN = SHARED_MAPS / "random-32-32-10-random-1.scen"
-
-
-def run(command: str, *overrides: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
-    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
-    return subprocess.run(
-        [str(BIN / command), *overrides],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
 
 
 def test_generate_smoke_and_export(tmp_path):

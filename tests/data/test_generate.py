@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 import pytest
-from conftest import data_config
+from support import data_config
 
 from tokf.data.dataset import load_split, read_manifest
 from tokf.data.generate import DatasetMismatchError, generate_dataset

@@ -7,8 +7,7 @@ import shutil
 
 import pytest
 import torch
-from conftest import REPO
-from test_cli import run
+from support import REPO, run
 
 from tokf.rollout.policy import load_policy, read_policy_payload
 

@@ -1,0 +1,29 @@
+"""Helpers shared by the test modules (imported as ``support``; pytest puts tests/ on the path)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED_MAPS = REPO.parent / "shared" / "maps"
+BIN = Path(sys.executable).parent
+
+
+def data_config(name: str, overrides: list[str] | None = None) -> dict:
+    """The ``data`` node of ``conf/generate.yaml`` composed with ``data=<name>``."""
+    with initialize_config_dir(config_dir=str(REPO / "conf"), version_base="1.3"):
+        cfg = compose("generate", overrides=[f"data={name}", *(overrides or [])])
+    return OmegaConf.to_container(cfg.data, resolve=True)
+
+
+def run(command: str, *overrides: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    """Run an installed tokf command as a user would."""
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+    return subprocess.run([str(BIN / command), *overrides], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=600)
