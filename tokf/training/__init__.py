@@ -1,0 +1,1 @@
+"""The Lightning layer: a data module over a dataset, imitation training, its callbacks."""
