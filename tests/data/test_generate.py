@@ -138,3 +138,11 @@ def test_other_config_in_the_same_folder_is_refused_untouched(smoke_dataset, tmp
     assert json.loads(manifest_before)["shards"][0]["sha256"] == sha256_of(
         out / "train/shard-00000.npz"
     )
+
+
+def test_a_budget_too_small_for_the_split_is_a_clear_config_error(tmp_path):
+    spec = tiny_spec(num_agents=40, max_redraws=1,
+                     solver={"name": "cbs", "node_limit": 1, "time_limit": 5})
+    with pytest.raises(DatasetSpecError, match="failed on 2 draws in a row; raise solver"):
+        generate_dataset(spec, tmp_path / "data", shards=[0], num_workers=1, progress=False)
+    assert not list((tmp_path / "data").rglob("*.npz"))

@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from tokf.data.shards import sha256_of, write_npz
-from tokf.data.spec import DatasetSpec, ShardSpec, SplitSpec
+from tokf.data.spec import DatasetSpec, DatasetSpecError, ShardSpec, SplitSpec
 from tokf.expert import SolverError, solve
 from tokf.world.grid import GridMap, atomic_write_text
 from tokf.world.instance import sample_instance
@@ -63,7 +63,8 @@ def _solve_case(grid: GridMap, split: SplitSpec, spec: DatasetSpec, rng: np.rand
                 return instance, solution, redraw
             except SolverError as error:
                 log.debug("case redraw %d: %s", redraw, error)
-    raise RuntimeError(
+    # A budget too small for the split's instances: a config problem, reported as one.
+    raise DatasetSpecError(
         f"split '{split.name}': the expert failed on {spec.max_redraws + 1} draws in a row; "
         "raise solver.node_limit or use solver.fallback=ecbs"
     )
