@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from tokf.data.dataset import CaseSet
+from tokf.data.dataset import CaseSet, load_split
 from tokf.rollout.policy import ExpertPolicy, plan_key
 from tokf.rollout.rollout import BatchPolicy, CaseOutcome, rollout
 from tokf.world import check_paths, read_scen
@@ -68,8 +68,6 @@ class EvalCase:
 
 def cases_from_split(split_dir: str | Path, num_agents: int | None = None) -> list[EvalCase]:
     """Every case of a dataset split folder (``outputs/data/NAME/SPLIT``)."""
-    from tokf.data.dataset import load_split
-
     split_dir = Path(split_dir)
     cases = load_split(split_dir.parent, split_dir.name)
     if num_agents is not None and num_agents != cases.num_agents:
