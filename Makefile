@@ -5,7 +5,7 @@ PYTHON ?= python3
 BIN := $(VENV)/bin
 SHARED ?= ../shared
 
-.PHONY: install demo test lint bench clean-outputs
+.PHONY: install demo reproduce test lint bench clean-outputs
 
 $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -14,11 +14,34 @@ $(BIN)/.installed: pyproject.toml
 
 install: $(BIN)/.installed
 
+# The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA and
+# the expert evaluated on it, the comparison table, Figs 5-6 and 9, one animation, the report.
 demo: install
-	$(BIN)/tokf-generate data=cpu
-	$(BIN)/python -m tokf.data.show outputs/data/cpu --split test --cases 3
-	$(BIN)/tokf-solve scen_file=$(SHARED)/maps/random-32-32-10-random-1.scen num_agents=30 \
-		out=outputs/demo/random-32-32-10-random-1.30.json
+	$(BIN)/tokf-generate data=demo
+	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo
+	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/tokf_sage_k3 \
+		out_file=outputs/report/animation.gif
+	$(BIN)/tokf-report agents_data=demo
+
+# The whole reproduction, training included: EXPERIMENT=cpu (hours on 2 cores) or paper (GPU:
+# add TRAIN_ARGS='trainer=gpu hydra.launcher.n_jobs=1'). Runs resume: rerun to continue.
+EXPERIMENT ?= cpu
+TRAIN_ARGS ?=
+reproduce: install
+	$(BIN)/tokf-generate data=$(EXPERIMENT)
+	$(BIN)/tokf-train --config-dir sweeps --config-name zoo experiment=$(EXPERIMENT) $(TRAIN_ARGS)
+	$(BIN)/tokf-zoo out_dir=outputs/zoo-$(EXPERIMENT) experiment_name=$(EXPERIMENT) \
+		test_instances=outputs/data/$(EXPERIMENT)/test eval_dir=outputs/eval/$(EXPERIMENT)-test
+	for sweep in ablation_num_samples ablation_theta_init ablation_weighting; do \
+		$(BIN)/tokf-train --config-dir sweeps --config-name $$sweep experiment=$(EXPERIMENT) \
+			$(TRAIN_ARGS) || exit 1; done
+	$(BIN)/tokf-generate data=gen_agents
+	$(BIN)/tokf-generate data=gen_size
+	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 zoo=outputs/zoo-$(EXPERIMENT)
+	$(BIN)/tokf-evaluate --config-dir sweeps --config-name table2 zoo=outputs/zoo-$(EXPERIMENT)
+	$(BIN)/tokf-animate eval_dir=outputs/eval/gen_agents/agents_040/tokf_sage_k3 \
+		out_file=outputs/report/animation.gif
+	$(BIN)/tokf-report zoo_dir=outputs/zoo-$(EXPERIMENT) experiment_name=$(EXPERIMENT)
 
 lint: install
 	$(BIN)/ruff check tokf tests

@@ -16,7 +16,7 @@ data_dir: outputs/data/${data_name}
 run_name: ${experiment_name}-${model.graph}-k${model.hops}
 out_dir: outputs/runs/${run_name}
 seed: 0
-resume: false          # true: continue from <out_dir>/checkpoints/last.ckpt; or a .ckpt path
+resume: false          # true: continue from <out_dir>/checkpoints/last.ckpt; auto: if it exists
 threads: null          # torch intra-op threads; null: torch's default (every core)
 online_expert: true    # Li et al.'s DAgger-style data aggregation (callbacks.online_expert)
 

@@ -149,6 +149,10 @@ def evaluate(cfg: DictConfig) -> None:
     """``tokf-evaluate``: roll a policy out on a split or on .scen files; write the metrics."""
     from tokf.rollout.evaluate import evaluate_policy
 
+    if cfg.threads:
+        import torch
+
+        torch.set_num_threads(int(cfg.threads))
     summary = evaluate_policy(
         cfg.policy,
         cfg.instances,
@@ -161,6 +165,7 @@ def evaluate(cfg: DictConfig) -> None:
         expert_time_limit=cfg.expert.time_limit,
         progress=cfg.progress,
         eval_sampling=cfg.sampling,
+        zoo_dir=cfg.zoo,
     )
     flowtime = summary["flowtime_increase"]
     log.info(
@@ -172,3 +177,63 @@ def evaluate(cfg: DictConfig) -> None:
         summary["cases"],
         cfg.out_dir,
     )
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="report", version_base="1.3")
+@_user_errors
+def report(cfg: DictConfig) -> None:
+    """``tokf-report``: the paper's figures and tables from finished evaluations and runs."""
+    from tokf.report.report import build_report
+    from tokf.training.zoo import machine_description
+
+    readme = build_report(
+        cfg.eval_dir,
+        cfg.runs_dir,
+        cfg.zoo_dir,
+        cfg.out_dir,
+        agents_data=cfg.agents_data,
+        size_data=cfg.size_data,
+        experiment=cfg.experiment_name,
+        machine=machine_description(),
+    )
+    log.info("report written: %s", readme)
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="animate", version_base="1.3")
+@_user_errors
+def animate(cfg: DictConfig) -> None:
+    """``tokf-animate``: one evaluated case as an animated GIF."""
+    from tokf.report.animate import animate_from_eval
+
+    path = animate_from_eval(
+        cfg.eval_dir,
+        cfg.out_file,
+        case=cfg.case,
+        comm_radius=float(cfg.comm_radius),
+        focus_agent=cfg.focus_agent,
+        fps=int(cfg.fps),
+    )
+    log.info("animation written: %s", path)
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="zoo", version_base="1.3")
+@_user_errors
+def zoo(cfg: DictConfig) -> None:
+    """``tokf-zoo``: finished training runs -> named models with their cards."""
+    from tokf.training.zoo import export_zoo
+
+    if cfg.threads:
+        import torch
+
+        torch.set_num_threads(int(cfg.threads))
+    names = None if cfg.names is None else list(cfg.names)
+    written = export_zoo(
+        cfg.jobs,
+        cfg.out_dir,
+        cfg.test_instances,
+        cfg.eval_dir,
+        names,
+        progress=cfg.progress,
+        experiment=cfg.experiment_name,
+    )
+    log.info("%d models written to %s", len(written), cfg.out_dir)

@@ -116,3 +116,13 @@ def test_train_errors_are_clear(tmp_path):
     assert typo.returncode != 0 and "hopz" in typo.stderr
     assert torch.__version__.startswith("2.13")
     assert (REPO / "conf" / "train.yaml").exists()
+
+
+def test_resume_auto_continues_only_where_a_last_checkpoint_exists(tmp_path):
+    from tokf.training.fit import resume_path
+
+    assert resume_path(tmp_path, "auto") is None
+    (tmp_path / "checkpoints").mkdir()
+    (tmp_path / "checkpoints" / "last.ckpt").write_bytes(b"")
+    assert resume_path(tmp_path, "auto") == str(tmp_path / "checkpoints" / "last.ckpt")
+    assert resume_path(tmp_path, False) is None

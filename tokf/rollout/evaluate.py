@@ -30,6 +30,8 @@ log = logging.getLogger(__name__)
 RESULT_COLUMNS = (
     "case_id",
     "map",
+    "height",
+    "width",
     "num_agents",
     "success",
     "flowtime",
@@ -208,6 +210,8 @@ def result_rows(cases: list[EvalCase], outcomes: list[CaseOutcome]) -> list[dict
             {
                 "case_id": case.case_id,
                 "map": case.map_name,
+                "height": case.obstacles.shape[0],
+                "width": case.obstacles.shape[1],
                 "num_agents": case.num_agents,
                 "success": outcome.success,
                 "flowtime": outcome.flowtime,
@@ -314,10 +318,17 @@ def evaluate_policy(
     expert_time_limit: float = 30.0,
     progress: bool = True,
     eval_sampling: str | None = None,
+    zoo_dir: str | Path | None = None,
 ) -> dict:
-    """``tokf-evaluate``: load the policy and the cases, roll out, check, write."""
+    """``tokf-evaluate``: load the policy and the cases, roll out, check, write.
+
+    ``zoo_dir``: a folder of ``<name>.pt`` policies (e.g. ``tokf-zoo`` output of a fresh
+    reproduction) where a plain name is looked up before the shipped zoo.
+    """
     from tokf.rollout.policy import load_policy
 
+    if zoo_dir is not None and (Path(zoo_dir) / f"{policy}.pt").is_file():
+        policy = str(Path(zoo_dir) / f"{policy}.pt")
     # Load the policy first: a bad name or checkpoint fails before any expert work.
     loaded = (
         None

@@ -8,6 +8,7 @@ same shape. Importing this module needs numpy, torch and torch_geometric only.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -15,6 +16,9 @@ import torch
 from tokf.world import IDLE, GridMap, Instance, communication_graph, field_of_view
 from tokf.world.grid import actions_between
 from tokf.world.step import _batched
+
+if TYPE_CHECKING:
+    from tokf.rollout.orca import OrcaPolicy
 
 POLICY_FORMAT = "tokf-policy/1"
 ZOO = Path(__file__).resolve().parent.parent / "zoo"
@@ -171,18 +175,23 @@ def read_policy_payload(path: str | Path) -> dict:
 
 def load_policy(
     name_or_path: str | Path, device: str = "cpu", eval_sampling: str | None = None
-) -> LearnedPolicy | ExpertPolicy:
-    """A ready policy: ``"expert"``, a shipped model's name (``tokf/zoo``), or a file path.
+) -> LearnedPolicy | ExpertPolicy | OrcaPolicy:
+    """A ready policy: ``"expert"``, ``"orca"`` (discrete ORCA with its defaults, see
+    :mod:`tokf.rollout.orca`), a shipped model's name (``tokf/zoo``), or a file path.
 
     The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
     ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a SAGE-family policy picks
-    neighbours at evaluation.
+    neighbours at evaluation; ``device`` and ``eval_sampling`` do not apply to ``"orca"``.
     """
-    from tokf.models.policy import build_policy
-
     name = str(name_or_path)
     if name == "expert":
         return ExpertPolicy()
+    if name == "orca":
+        from tokf.rollout.orca import OrcaPolicy  # NumPy only; imported when asked for
+
+        return OrcaPolicy()
+    from tokf.models.policy import build_policy  # only learned policies need the models
+
     path = Path(name)
     if not path.suffix and (ZOO / f"{name}.pt").is_file():
         path = ZOO / f"{name}.pt"

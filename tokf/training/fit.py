@@ -19,10 +19,14 @@ log = logging.getLogger(__name__)
 
 
 def resume_path(out_dir: str | Path, resume: bool | str) -> str | None:
-    """The checkpoint to continue from: ``True`` means ``<out_dir>/checkpoints/last.ckpt``."""
+    """The checkpoint to continue from: ``True`` means ``<out_dir>/checkpoints/last.ckpt``;
+    ``"auto"`` the same when it exists, else a fresh start (what a rerun sweep wants)."""
     if resume is False or resume is None:
         return None
-    path = Path(out_dir) / "checkpoints" / "last.ckpt" if resume is True else Path(resume)
+    last = Path(out_dir) / "checkpoints" / "last.ckpt"
+    if resume == "auto":
+        return str(last) if last.is_file() else None
+    path = last if resume is True else Path(resume)
     if not path.is_file():
         raise FileNotFoundError(f"cannot resume: checkpoint not found: {path}")
     return str(path)

@@ -1,0 +1,23 @@
+# tokf-zoo: ship finished training runs as named models with a card (config, command, metrics).
+#   tokf-zoo                                    # the zoo sweep's runs -> tokf/zoo (shipped)
+#   tokf-zoo out_dir=outputs/zoo-cpu            # a fresh reproduction's own zoo
+#   tokf-zoo 'jobs=outputs/runs/*/hydra' names=[tokf_sage_k3]
+jobs: outputs/hydra/zoo/*/*          # glob of Hydra job folders (.hydra/ inside)
+out_dir: tokf/zoo
+names: null                          # null: every finished run; or a list of shipped names
+experiment_name: cpu                 # only runs of this experiment_name (null: any)
+test_instances: outputs/data/cpu/test  # null: no test evaluation on the cards
+eval_dir: outputs/eval/zoo-test
+threads: null
+progress: true
+
+hydra:
+  job:
+    chdir: false
+  output_subdir: null
+  run:
+    dir: outputs/hydra/zoo-export/${now:%Y-%m-%d_%H-%M-%S}
+  job_logging:
+    handlers:
+      console:
+        stream: ext://sys.stderr

@@ -1,0 +1,32 @@
+# Figs 5-6 (and Fig 9's decrease rates): success rate and flowtime increase of every method
+# at 10...60 agents on 20x20 maps. Run after `tokf-generate data=gen_agents`:
+#   tokf-evaluate --config-dir sweeps --config-name fig5_6                  # gen_agents, 2 at a time
+#   tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo   # the main job's set
+#   tokf-evaluate --config-dir sweeps --config-name fig5_6 zoo=outputs/zoo  # freshly trained models
+#   ... hydra/launcher=submitit_slurm                                       # on a SLURM cluster
+# Each job writes outputs/eval/<eval_data>/<split>/<policy>/; tokf-report reads them all.
+defaults:
+  - evaluate
+  - _self_
+  - override hydra/sweeper: list
+  - override hydra/launcher: joblib
+
+eval_data: gen_agents
+split: agents_010
+policy: tokf_sage_k3
+instances: outputs/data/${eval_data}/${split}
+out_dir: outputs/eval/${eval_data}/${split}/${policy}
+threads: 1      # one process per core (the launcher runs n_jobs of them)
+progress: false # sixty jobs' bars would interleave; the launcher logs each job
+
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: outputs/hydra/fig5_6/${now:%Y-%m-%d_%H-%M-%S}
+  launcher:
+    n_jobs: 2
+  sweeper:
+    grid_params:
+      # slowest first, so the two workers finish together
+      policy: tokf_sage_k3,sage_k3,gso_k3,tokf_sage_k2,sage_k2,tokf_sage_k1,sage_k1,cnn_only,orca,expert
+      split: agents_060,agents_050,agents_040,agents_030,agents_020,agents_010

@@ -1,0 +1,159 @@
+"""The report: tables from hand-made results with known answers, and every file it writes."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from tokf.report import results
+from tokf.report.report import build_report
+from tokf.rollout.evaluate import RESULT_COLUMNS
+
+# success per case for (method, num_agents); flowtime_opt is 100, flowtime 100 + extra.
+OUTCOMES = {
+    ("tokf_sage_k3", 10): [1, 1, 1, 1],
+    ("tokf_sage_k3", 20): [1, 1, 1, 0],
+    ("sage_k3", 10): [1, 1, 1, 0],
+    ("sage_k3", 20): [1, 1, 0, 0],
+    ("orca", 10): [1, 0, 0, 0],
+    ("orca", 20): [0, 0, 0, 0],
+}
+
+
+def write_eval(
+    root: Path, data: str, split: str, method: str, successes, extra: int = 10, height: int = 20
+) -> None:
+    folder = root / data / split / method
+    folder.mkdir(parents=True)
+    num_agents = int(split.split("_")[1])
+    with open(folder / "results.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=RESULT_COLUMNS)
+        writer.writeheader()
+        for index, success in enumerate(successes):
+            writer.writerow(
+                {
+                    "case_id": f"{split}-{index}",
+                    "map": f"m{index}",
+                    "height": height,
+                    "width": height,
+                    "num_agents": num_agents,
+                    "success": bool(success),
+                    "flowtime": 100 + extra * (index + 1),
+                    "flowtime_opt": 100,
+                    "makespan": 20,
+                    "makespan_opt": 15,
+                    "shielded_moves": 0,
+                    "runtime_s": 0.1,
+                    "agents_on_goal": num_agents,
+                    "deadlock": False,
+                    "max_steps": 45,
+                    "expert_solved": True,
+                }
+            )
+    (folder / "summary.json").write_text(json.dumps({"policy": method}))
+
+
+@pytest.fixture
+def eval_dir(tmp_path) -> Path:
+    root = tmp_path / "eval"
+    for (method, num_agents), successes in OUTCOMES.items():
+        write_eval(root, "gen_agents", f"agents_{num_agents:03d}", method, successes)
+    return root
+
+
+def write_run(
+    runs: Path,
+    name: str,
+    thetas: list[tuple[float, float]] | None,
+    epoch_s: float,
+    val: list[float],
+) -> None:
+    (runs / name / "csv").mkdir(parents=True)
+    rows = []
+    for epoch, success in enumerate(val):
+        rows.append({"epoch": epoch, "step": epoch, "val/success_rate": success})
+        row = {"epoch": epoch, "step": epoch, "time/epoch_s": epoch_s + epoch}
+        if thetas:
+            row["theta/layer0/theta_towards"], row["theta/layer0/theta_backwards"] = thetas[epoch]
+        rows.append(row)
+    pd.DataFrame(rows).to_csv(runs / name / "csv" / "metrics.csv", index=False)
+    model = {"graph": name.split("-")[1], "theta_towards": 0.5, "theta_backwards": 0.5}
+    (runs / name / "csv" / "hparams.yaml").write_text(json.dumps({"model": model}))
+    (runs / name / "run.json").write_text(json.dumps({"train_time_s": 3 * epoch_s}))
+
+
+def test_success_rate_and_flowtime_increase_match_hand_computation(eval_dir):
+    summary = results.by_num_agents(results.load_evaluations(eval_dir, "gen_agents"))
+    row = summary.set_index(["method", "num_agents"]).loc[("sage_k3", 20)]
+    assert row["success_rate"] == 0.5
+    # successful cases 0 and 1: increases 0.10 and 0.20; over all four: 0.10 ... 0.40
+    assert row["flowtime_increase"] == pytest.approx(0.15)
+    assert row["flowtime_increase_all"] == pytest.approx(0.25)
+    orca_20 = summary.set_index(["method", "num_agents"]).loc[("orca", 20)]
+    assert orca_20["success_rate"] == 0 and pd.isna(orca_20["flowtime_increase"])
+
+
+def test_decrease_rate_is_relative_to_the_training_setting(eval_dir):
+    summary = results.by_num_agents(results.load_evaluations(eval_dir, "gen_agents"))
+    rates = results.decrease_rate(summary, "num_agents", 10)
+    assert rates.loc["tokf_sage_k3", 20] == pytest.approx(25.0)  # 1.0 -> 0.75
+    assert rates.loc["sage_k3", 20] == pytest.approx(100 * (0.75 - 0.5) / 0.75)
+    assert rates.loc["tokf_sage_k3", 10] == 0
+    assert list(rates.index) == ["orca", "sage_k3", "tokf_sage_k3"]  # the paper's order
+
+
+def test_comparison_table_has_sr_then_fi_columns_per_agent_count(eval_dir):
+    summary = results.by_num_agents(results.load_evaluations(eval_dir, "gen_agents"))
+    table = results.comparison_table(summary)
+    assert list(table.columns) == ["SR 10", "SR 20", "FI 10", "FI 20"]
+    assert table.loc["tokf_sage_k3", "SR 20"] == 0.75
+
+
+def test_run_names_map_to_shipped_names():
+    assert results.run_method("cpu-tokf_sage-k3", "cpu") == "tokf_sage_k3"
+    assert results.run_method("cpu-none-k1", "cpu") == "cnn_only"
+    assert results.run_method("paper-gso-k3", "cpu") is None
+    assert results.run_method("cpu-ablation-weighted-all", "cpu") is None
+
+
+def test_build_report_writes_figures_tables_and_readme(eval_dir, tmp_path):
+    runs = tmp_path / "runs"
+    write_run(runs, "cpu-tokf_sage-k3", [(0.6, 0.4), (0.7, 0.3), (0.8, 0.2)], 10.0, [0.1, 0.2, 0.3])
+    write_run(runs, "cpu-sage-k3", None, 20.0, [0.1, 0.15, 0.2])
+    write_eval(tmp_path / "eval", "gen_size", "size_20", "tokf_sage_k3", [1, 1, 1, 1])
+    write_eval(tmp_path / "eval", "gen_size", "size_30", "tokf_sage_k3", [1, 1, 1, 0], height=30)
+    out = tmp_path / "report"
+    readme = build_report(eval_dir, runs, tmp_path / "no-zoo", out)
+    for stem in (
+        "fig5_success_rate",
+        "fig6_flowtime_increase",
+        "fig7_validation_success_rate",
+        "fig8_training_time",
+        "fig9_decrease_rate",
+    ):
+        assert (out / f"{stem}.png").stat().st_size > 1000
+        assert (out / f"{stem}.svg").read_text().lstrip().startswith("<?xml")
+    for stem in ("table_comparison", "table1_theta", "table2_decrease_rate_by_size"):
+        assert (out / f"{stem}.csv").is_file() and (out / f"{stem}.md").is_file()
+    thetas = pd.read_csv(out / "table1_theta.csv", index_col=0)
+    assert thetas.loc["TOKF-GraphSAGE (K=3)", "mid towards"] == 0.7
+    assert thetas.loc["TOKF-GraphSAGE (K=3)", "end backwards"] == 0.2
+    sizes = pd.read_csv(out / "table2_decrease_rate_by_size.csv", index_col=0)
+    assert sizes.loc["TOKF-GraphSAGE (K=3)", "30x30"] == pytest.approx(25.0)
+    assert sizes.loc["paper: TOKF (K=3)", "30x30"] == 3.14
+    text = readme.read_text()
+    assert "TOKF >= GraphSAGE at K=3: **holds**" in text
+    assert "GNNs beat discrete-ORCA" in text and "**holds**" in text
+    assert "theta_towards > theta_backwards after training: **holds**" in text
+    assert "TOKF/GraphSAGE (K=3) time per epoch: ours 0.52" in text  # medians 11 s vs 21 s
+    assert "ablations: no cpu-ablation-*" in text  # listed as missing, not silently absent
+
+
+def test_report_of_nothing_lists_what_is_missing(tmp_path):
+    readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo", tmp_path / "r")
+    text = readme.read_text()
+    assert "Figs 5, 6, 9: no evaluation" in text and "Table 1: no TOKF training history" in text

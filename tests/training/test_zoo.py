@@ -1,0 +1,117 @@
+"""A training sweep (the list sweeper + joblib) -> tokf-zoo -> a named model, evaluated and
+reported: the path the shipped models took, on the smoke data."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from support import run
+
+from tokf.rollout.policy import load_policy
+from tokf.training.zoo import single_run_command, zoo_name
+
+
+def test_zoo_names_and_single_run_commands():
+    assert zoo_name({"graph": "none", "hops": 1}) == "cnn_only"
+    assert zoo_name({"graph": "tokf_sage", "hops": 2}) == "tokf_sage_k2"
+    config = {"experiment_name": "cpu", "threads": 1}
+    assert (
+        single_run_command(config, ["model=gso", "model.hops=3"])
+        == "tokf-train experiment=cpu model=gso model.hops=3 threads=1"
+    )
+    assert single_run_command(config, ["experiment=paper", "threads=2"]) == (
+        "tokf-train experiment=paper threads=2"
+    )
+
+
+@pytest.fixture(scope="module")
+def swept(smoke_dataset, tmp_path_factory):
+    """The Fig 7 sweep (SAGE and TOKF, K = 3) at smoke size, two jobs side by side."""
+    root = tmp_path_factory.mktemp("zoo")
+    data = root / "smoke"
+    shutil.copytree(smoke_dataset, data)
+    result = run(
+        "tokf-train",
+        "--config-dir",
+        "sweeps",
+        "--config-name",
+        "fig7",
+        "experiment=smoke",
+        "logger=csv",
+        f"data_dir={data}",
+        f"out_dir={root}/runs/${{run_name}}",
+        f"hydra.sweep.dir={root}/sweep",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    return root
+
+
+def test_sweep_runs_both_jobs(swept):
+    assert sorted(p.name for p in (swept / "runs").iterdir()) == [
+        "smoke-sage-k3",
+        "smoke-tokf_sage-k3",
+    ]
+
+
+def test_zoo_export_evaluates_and_cards_each_model(swept):
+    result = run(
+        "tokf-zoo",
+        f"jobs={swept}/sweep/*",
+        f"out_dir={swept}/zoo",
+        f"test_instances={swept}/smoke/test",
+        f"eval_dir={swept}/zoo-test",
+        "experiment_name=smoke",
+        "progress=false",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert sorted(p.name for p in (swept / "zoo").iterdir()) == [
+        "sage_k3.json",
+        "sage_k3.pt",
+        "tokf_sage_k3.json",
+        "tokf_sage_k3.pt",
+    ]
+    card = json.loads((swept / "zoo" / "tokf_sage_k3.json").read_text())
+    assert card["command"] == (
+        f"tokf-train experiment=smoke logger=csv data_dir={swept}/smoke "
+        f"out_dir={swept}/runs/${{run_name}} model=tokf_sage model.hops=3 threads=1"
+    )
+    assert card["config"]["model"]["graph"] == "tokf_sage"
+    assert [row["epoch"] for row in card["history"]] == [0, 1]
+    assert "theta/layer0/theta_towards" in card["history"][-1]
+    assert card["test"]["cases"] == 3 and 0 <= card["test"]["success_rate"] <= 1
+    assert load_policy(swept / "zoo" / "tokf_sage_k3.pt").name == "tokf_sage_k3"
+
+    # a plain name resolves in zoo= before the shipped zoo
+    result = run(
+        "tokf-evaluate",
+        "policy=tokf_sage_k3",
+        f"zoo={swept}/zoo",
+        f"instances={swept}/smoke/test",
+        f"out_dir={swept}/eval/smoke/test/tokf_sage_k3",
+        "progress=false",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((swept / "eval/smoke/test/tokf_sage_k3/summary.json").read_text())
+    assert summary["policy"].endswith("zoo/tokf_sage_k3.pt")
+
+    # the report draws Figs 7-8 and Table 1 from the cards alone (no run folders)
+    result = run(
+        "tokf-report",
+        f"eval_dir={swept}/eval",
+        f"runs_dir={swept}/no-runs",
+        f"zoo_dir={swept}/zoo",
+        f"out_dir={swept}/report",
+        "experiment_name=smoke",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    for name in ("fig7_validation_success_rate.png", "fig8_training_time.png", "table1_theta.md"):
+        assert (swept / "report" / name).is_file()
+
+
+def test_zoo_export_of_nothing_is_a_clear_error(tmp_path):
+    result = run("tokf-zoo", f"jobs={tmp_path}/none/*", f"out_dir={tmp_path}/zoo")
+    assert result.returncode == 2
+    assert "no Hydra job folder matches" in result.stderr
+    assert not (tmp_path / "zoo").exists()

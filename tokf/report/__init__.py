@@ -1,0 +1,1 @@
+"""Figures, tables and animations from finished runs."""

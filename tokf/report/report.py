@@ -1,0 +1,346 @@
+"""``tokf-report``: the paper's figures (PNG + SVG) and tables (CSV + Markdown), and a README
+that sets our numbers beside the paper's (SPEC §8) and says where they differ.
+
+Whatever has been run is reported; a figure whose inputs are missing is listed as such, so the
+main job (evaluation only) and a full reproduction (training too) share one command.
+"""
+
+from __future__ import annotations
+
+import logging
+from datetime import UTC, datetime
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on a server
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from tokf.report import results  # noqa: E402
+from tokf.report.results import METHODS, label, method_order  # noqa: E402
+from tokf.world.grid import atomic_write_text  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+# The seed paper's reported numbers (SPEC §8).
+PAPER_MAX_DR_AGENTS = 10.82  # Fig 9: at most, over 20-60 agents (%)
+PAPER_DR_BY_SIZE = {10: -0.97, 15: 0.22, 20: 0.0, 25: 1.30, 30: 3.14}  # Table 2 (%)
+PAPER_TRAIN_HOURS = {"tokf_sage": 7.0, "sage": 20.0}  # Fig 8: 100 epochs, RTX 3090
+TRAIN_AGENTS, TRAIN_SIZE = 10, 20
+
+
+def _style(name: str) -> dict:
+    """Families by colour, K by marker; TOKF solid, the rest dashed (as the paper's legends)."""
+    method = METHODS.get(name)
+    colours = {
+        "reference": "black",
+        "gso": "tab:purple",
+        "sage": "tab:blue",
+        "tokf_sage": "tab:red",
+    }
+    if method is None:
+        return {"color": "grey", "marker": "x", "linestyle": ":"}
+    if method.family == "baseline":
+        colour = "tab:green" if name == "orca" else "tab:olive"
+        return {"color": colour, "marker": "s", "linestyle": "--"}
+    marker = {0: "o", 1: "v", 2: "^", 3: "o"}[method.hops]
+    line = "-" if method.family == "tokf_sage" else "--"
+    alpha = {0: 1.0, 1: 0.45, 2: 0.7, 3: 1.0}[method.hops]
+    return {"color": colours[method.family], "marker": marker, "linestyle": line, "alpha": alpha}
+
+
+def _save(figure: plt.Figure, out_dir: Path, stem: str) -> list[Path]:
+    paths = []
+    for suffix in (".png", ".svg"):
+        path = out_dir / f"{stem}{suffix}"
+        tmp = path.with_name(f".{path.stem}.tmp{suffix}")
+        figure.savefig(tmp, dpi=150, bbox_inches="tight")
+        tmp.replace(path)
+        paths.append(path)
+    plt.close(figure)
+    return paths
+
+
+def _write_table(table: pd.DataFrame, out_dir: Path, stem: str, floatfmt: str = ".3f") -> str:
+    """CSV and Markdown side by side; returns the Markdown for the README."""
+    atomic_write_text(out_dir / f"{stem}.csv", table.to_csv())
+
+    def cell(value):
+        if isinstance(value, float):
+            return "" if value != value else f"{value + 0.0:{floatfmt}}"  # NaN blank, no -0.00
+        return value
+
+    # Formatted per cell: tabulate would turn a frame's int columns into floats.
+    markdown = table.astype(object).map(cell).to_markdown(disable_numparse=True, stralign="right")
+    atomic_write_text(out_dir / f"{stem}.md", markdown + "\n")
+    return markdown
+
+
+def _curve_figure(summary: pd.DataFrame, column: str, ylabel: str, x: str, xlabel: str):
+    figure, axis = plt.subplots(figsize=(6.4, 4.4))
+    for name in method_order(summary["method"].unique()):
+        rows = summary[summary["method"] == name].sort_values(x)
+        if rows[column].notna().any():
+            axis.plot(rows[x], rows[column], label=label(name), **_style(name))
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=7, ncol=2)
+    return figure, axis
+
+
+def _labelled(table: pd.DataFrame) -> pd.DataFrame:
+    table = table.copy()
+    table.index = [label(name) for name in table.index]
+    table.index.name = "method"
+    return table
+
+
+def build_report(
+    eval_dir: str | Path,
+    runs_dir: str | Path,
+    zoo_dir: str | Path,
+    out_dir: str | Path,
+    agents_data: str = "gen_agents",
+    size_data: str = "gen_size",
+    experiment: str = "cpu",
+    machine: str = "",
+) -> Path:
+    """Write every figure and table that the finished runs allow, and the report's README."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sections: list[str] = []
+    missing: list[str] = []
+
+    # Figs 5, 6 and 9 and the comparison table: the agents sweep.
+    agents_cases = results.load_evaluations(eval_dir, agents_data)
+    if agents_cases.empty:
+        missing.append(f"Figs 5, 6, 9: no evaluation under {Path(eval_dir) / agents_data}")
+    else:
+        summary = results.by_num_agents(agents_cases)
+        figure, axis = _curve_figure(
+            summary, "success_rate", "success rate", "num_agents", "number of robots"
+        )
+        axis.set_ylim(-0.02, 1.02)
+        axis.set_title("Fig 5: success rate, 20x20 maps")
+        _save(figure, out_dir, "fig5_success_rate")
+        figure, axis = _curve_figure(
+            summary, "flowtime_increase", "flowtime increase", "num_agents", "number of robots"
+        )
+        axis.set_title("Fig 6: flowtime increase over the expert (successful cases)")
+        _save(figure, out_dir, "fig6_flowtime_increase")
+        comparison = _labelled(results.comparison_table(summary))
+        counts = summary.groupby("num_agents")["cases"].max().to_dict()
+        sections.append(
+            "## Comparison (Figs 5-6)\n\n"
+            f"Success rate (SR) and flowtime increase (FI, successful cases) on `{agents_data}`: "
+            "20x20 maps, 10% obstacles, cases per agent count: "
+            + ", ".join(f"{n}: {c}" for n, c in counts.items())
+            + ". FI is left blank where a method solved nothing.\n\n"
+            + _write_table(comparison, out_dir, "table_comparison")
+            + "\n\n![Fig 5](fig5_success_rate.png) ![Fig 6](fig6_flowtime_increase.png)\n"
+        )
+        rates = results.decrease_rate(summary, "num_agents", TRAIN_AGENTS)
+        learned = [m for m in rates.index if m in results.LEARNED]
+        if learned:
+            rates = rates.loc[learned, [c for c in rates.columns if c != TRAIN_AGENTS]]
+            figure, axis = plt.subplots(figsize=(6.4, 4.4))
+            for name in rates.index:
+                axis.plot(rates.columns, rates.loc[name], label=label(name), **_style(name))
+            axis.axhline(PAPER_MAX_DR_AGENTS, color="grey", linestyle=":", label="paper's max")
+            axis.set_xlabel("number of robots (trained with 10)")
+            axis.set_ylabel("decrease rate of success rate (%)")
+            axis.set_title("Fig 9: generalization to more robots")
+            axis.grid(alpha=0.3)
+            axis.legend(fontsize=7, ncol=2)
+            _save(figure, out_dir, "fig9_decrease_rate")
+            worst = rates.loc[[m for m in rates.index if m.startswith("tokf_sage")]].max().max()
+            sections.append(
+                "## Fig 9: decrease rate at more robots\n\n"
+                "`DR = (SR_10 - SR_N) / SR_10` in %, per learned method.\n\n"
+                + _write_table(_labelled(rates), out_dir, "fig9_decrease_rate", ".1f")
+                + f"\n\nPaper: at most {PAPER_MAX_DR_AGENTS}% for TOKF. Ours: at most "
+                f"{worst:.1f}% for TOKF.\n\n![Fig 9](fig9_decrease_rate.png)\n"
+            )
+
+    agents_summary = None if agents_cases.empty else summary
+
+    # Table 2: map sizes.
+    size_cases = results.load_evaluations(eval_dir, size_data)
+    if size_cases.empty:
+        missing.append(f"Table 2: no evaluation under {Path(eval_dir) / size_data}")
+    else:
+        rates = results.decrease_rate(results.by_map_size(size_cases), "height", TRAIN_SIZE)
+        rates.columns = [f"{size}x{size}" for size in rates.columns]
+        paper = pd.DataFrame(
+            [{f"{s}x{s}": v for s, v in PAPER_DR_BY_SIZE.items()}], index=["paper: TOKF (K=3)"]
+        )
+        table = pd.concat([_labelled(rates), paper])
+        table = table[sorted(table.columns, key=lambda c: int(c.split("x")[0]))]
+        sections.append(
+            "## Table 2: decrease rate by map size (%)\n\n"
+            "Trained on 20x20 with 10 robots; evaluated with 10 robots; DR against 20x20.\n\n"
+            + _write_table(table, out_dir, "table2_decrease_rate_by_size", ".2f")
+            + "\n"
+        )
+
+    # Figs 7, 8 and Table 1: training.
+    training = results.load_training(runs_dir, zoo_dir, experiment)
+    curves = {m: training[m] for m in ("sage_k3", "tokf_sage_k3") if m in training}
+    if curves:
+        figure, axis = plt.subplots(figsize=(6.4, 4.4))
+        for name, run in curves.items():
+            history = run["history"].dropna(subset=["val/success_rate"])
+            axis.plot(
+                history["epoch"] + 1, history["val/success_rate"], label=label(name), **_style(name)
+            )
+        axis.set_xlabel("epoch")
+        axis.set_ylabel("validation success rate")
+        axis.set_title("Fig 7: validation success rate per epoch")
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=8)
+        _save(figure, out_dir, "fig7_validation_success_rate")
+        sources = ", ".join(f"`{run['source']}`" for run in curves.values())
+        sections.append(
+            f"## Fig 7\n\nFrom {sources}.\n\n![Fig 7](fig7_validation_success_rate.png)\n"
+        )
+    else:
+        missing.append("Fig 7: no sage_k3 / tokf_sage_k3 training history")
+    times = results.epoch_times(training)
+    if not times.empty:
+        figure, axis = plt.subplots(figsize=(6.4, 4.0))
+        axis.bar(
+            [label(m) for m in times["method"]],
+            times["median_epoch_s"],
+            color=[_style(m)["color"] for m in times["method"]],
+        )
+        axis.set_ylabel("median wall time per epoch (s)")
+        axis.set_title("Fig 8: training time")
+        axis.tick_params(axis="x", rotation=60, labelsize=7)
+        _save(figure, out_dir, "fig8_training_time")
+        table = _labelled(times.set_index("method"))
+        ratio = _ratio(times, "tokf_sage_k3", "sage_k3")
+        paper_ratio = PAPER_TRAIN_HOURS["tokf_sage"] / PAPER_TRAIN_HOURS["sage"]
+        sections.append(
+            "## Fig 8: training time\n\n"
+            + _write_table(table, out_dir, "fig8_training_time", ".1f")
+            + f"\n\nTOKF/GraphSAGE (K=3) time per epoch: ours {ratio}, paper {paper_ratio:.2f} "
+            "(7 h vs 20 h for 100 epochs on an RTX 3090). Both our layers are the same "
+            "GraphSAGE computation plus a per-edge weight, so they cost about the same; the "
+            "paper's gap is not an algorithmic property we can reproduce.\n\n"
+            "![Fig 8](fig8_training_time.png)\n"
+        )
+    else:
+        missing.append("Fig 8: no training history with time/epoch_s")
+    thetas = results.theta_table(training)
+    if not thetas.empty:
+        table = _labelled(thetas.set_index("method"))
+        sections.append(
+            "## Table 1: theta at init, middle and end of training\n\n"
+            + _write_table(table, out_dir, "table1_theta")
+            + "\n"
+        )
+    else:
+        missing.append("Table 1: no TOKF training history")
+    claims = _claims(agents_summary, thetas)
+    if claims:
+        sections.insert(1 if agents_summary is not None else 0, claims)
+    ablations = results.load_ablations(runs_dir, experiment)
+    if not ablations.empty:
+        sections.append(
+            "## Ablations (best validation success rate)\n\n"
+            + _write_table(ablations.set_index(["ablation", "value"]), out_dir, "ablations")
+            + "\n"
+        )
+    else:
+        missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
+
+    if (out_dir / "animation.gif").is_file():
+        sections.append("## Animation\n\n![a rollout](animation.gif)\n")
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    text = (
+        "# tokf report\n\n"
+        f"Written by `tokf-report` on {stamp}"
+        + (f" on {machine}" if machine else "")
+        + ".\n\n"
+        + "\n".join(sections)
+        + (
+            "\n## Not in this report\n\n" + "\n".join(f"- {m}" for m in missing) + "\n"
+            if missing
+            else ""
+        )
+    )
+    readme = out_dir / "README.md"
+    atomic_write_text(readme, text)
+    log.info("report -> %s (%d sections, %d missing)", readme, len(sections), len(missing))
+    return readme
+
+
+def _ratio(times: pd.DataFrame, numerator: str, denominator: str) -> str:
+    medians = times.set_index("method")["median_epoch_s"]
+    if numerator in medians and denominator in medians:
+        return f"{medians[numerator] / medians[denominator]:.2f}"
+    return "n/a"
+
+
+def _verdict(holds: bool) -> str:
+    return "**holds**" if holds else "**does not hold**"
+
+
+def _claims(summary: pd.DataFrame | None, thetas: pd.DataFrame) -> str:
+    """The paper's qualitative claims, each checked on our numbers."""
+    lines = [] if summary is None else _success_claims(summary)
+    if not thetas.empty:
+        holds = thetas["end towards"] > thetas["end backwards"]
+        values = ", ".join(
+            f"{label(name)}: {towards:.3f} vs {backwards:.3f}"
+            for name, towards, backwards in zip(
+                thetas["method"], thetas["end towards"], thetas["end backwards"]
+            )
+        )
+        lines.append(
+            f"- theta_towards > theta_backwards after training: {_verdict(bool(holds.all()))} "
+            f"({int(holds.sum())} of {len(holds)} TOKF models; {values})."
+        )
+    if not lines:
+        return ""
+    return "## The paper's claims on our numbers\n\n" + "\n".join(lines) + "\n"
+
+
+def _success_claims(summary: pd.DataFrame) -> list[str]:
+    sr = summary.pivot(index="method", columns="num_agents", values="success_rate")
+    mean_sr = sr.mean(axis=1)
+    lines = []
+    verdict = _verdict
+
+    gnns = [m for m in mean_sr.index if METHODS.get(m) and METHODS[m].hops > 0]
+    for baseline in ("orca", "cnn_only"):
+        if baseline in mean_sr and gnns:
+            margins = {m: mean_sr[m] - mean_sr[baseline] for m in gnns}
+            lines.append(
+                f"- GNNs beat {label(baseline)} (mean SR over agent counts): "
+                f"{verdict(min(margins.values()) > 0)}; margin from {min(margins.values()):+.3f} "
+                f"to {max(margins.values()):+.3f}."
+            )
+    for k in (1, 2, 3):
+        tokf, sage = f"tokf_sage_k{k}", f"sage_k{k}"
+        if tokf in sr.index and sage in sr.index:
+            wins = int((sr.loc[tokf] >= sr.loc[sage]).sum())
+            lines.append(
+                f"- TOKF >= GraphSAGE at K={k}: {verdict(mean_sr[tokf] >= mean_sr[sage])} on "
+                f"the mean ({mean_sr[tokf]:.3f} vs {mean_sr[sage]:.3f}); at {wins} of "
+                f"{sr.shape[1]} agent counts."
+            )
+    for family in ("sage", "tokf_sage"):
+        names = [f"{family}_k{k}" for k in (1, 2, 3) if f"{family}_k{k}" in mean_sr]
+        if len(names) > 1:
+            values = [mean_sr[n] for n in names]
+            rising = all(b >= a for a, b in zip(values, values[1:]))
+            lines.append(
+                f"- SR rises with K for {METHODS[names[0]].label.split(' (')[0]}: "
+                f"{verdict(rising)} (mean SR "
+                + ", ".join(f"K={METHODS[n].hops}: {v:.3f}" for n, v in zip(names, values))
+                + ")."
+            )
+    return lines

@@ -1,0 +1,239 @@
+"""Finished evaluations and training runs as pandas tables: what the figures and tables plot.
+
+Evaluations are read from ``<eval_dir>/<eval_data>/<split>/<method>/results.csv`` (the layout
+the sweeps write), training histories from run folders (``<runs_dir>/<run>/csv/metrics.csv``)
+or, on a machine that trained nothing, from the shipped models' cards (``tokf/zoo/*.json``).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Method:
+    """How a method is named and drawn in the paper's figures."""
+
+    label: str
+    family: str  # reference | baseline | gso | sage | tokf_sage
+    hops: int = 0
+
+
+METHODS: dict[str, Method] = {
+    "expert": Method("Expert (CBS)", "reference"),
+    "orca": Method("discrete-ORCA", "baseline"),
+    "cnn_only": Method("CNN-only", "baseline"),
+    "gso_k3": Method("GNN-GSO (K=3)", "gso", 3),
+    **{f"sage_k{k}": Method(f"GraphSAGE (K={k})", "sage", k) for k in (1, 2, 3)},
+    **{f"tokf_sage_k{k}": Method(f"TOKF-GraphSAGE (K={k})", "tokf_sage", k) for k in (1, 2, 3)},
+}
+LEARNED = [name for name, m in METHODS.items() if m.family not in ("reference", "baseline")]
+LEARNED.insert(0, "cnn_only")
+THETA_TOWARDS = "theta/layer0/theta_towards"
+THETA_BACKWARDS = "theta/layer0/theta_backwards"
+
+
+def method_order(names) -> list[str]:
+    """Known methods in the paper's order, then any others alphabetically."""
+    names = set(names)
+    return [m for m in METHODS if m in names] + sorted(names - set(METHODS))
+
+
+def label(name: str) -> str:
+    return METHODS[name].label if name in METHODS else name
+
+
+def load_evaluations(eval_dir: str | Path, eval_data: str) -> pd.DataFrame:
+    """Every case of every method evaluated on ``eval_data``: results.csv rows + split, method."""
+    root = Path(eval_dir) / eval_data
+    frames = []
+    for results in sorted(root.glob("*/*/results.csv")):
+        frame = pd.read_csv(results)
+        frame["split"] = results.parent.parent.name
+        frame["method"] = results.parent.name
+        frames.append(frame)
+    if not frames:
+        return pd.DataFrame()
+    cases = pd.concat(frames, ignore_index=True)
+    cases["success"] = cases["success"].astype(str).str.lower().isin(["true", "1"])
+    return cases
+
+
+def summarize_cases(cases: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """SPEC §5 per group: success rate; flowtime increase over successful cases (and all)."""
+    cases = cases.copy()
+    has_reference = cases["flowtime_opt"].fillna(0) > 0
+    increase = (cases["flowtime"] - cases["flowtime_opt"]) / cases["flowtime_opt"]
+    cases["increase"] = increase.where(has_reference & cases["success"])
+    cases["increase_all"] = increase.where(has_reference)
+    grouped = cases.groupby(by)
+    return pd.DataFrame(
+        {
+            "success_rate": grouped["success"].mean(),
+            "flowtime_increase": grouped["increase"].mean(),
+            "flowtime_increase_all": grouped["increase_all"].mean(),
+            "cases": grouped.size(),
+        }
+    ).reset_index()
+
+
+def by_num_agents(cases: pd.DataFrame) -> pd.DataFrame:
+    """Figs 5-6: one row per (method, number of agents)."""
+    return summarize_cases(cases, ["method", "num_agents"])
+
+
+def by_map_size(cases: pd.DataFrame) -> pd.DataFrame:
+    """Table 2's input: one row per (method, map height)."""
+    return summarize_cases(cases, ["method", "height"])
+
+
+def decrease_rate(summary: pd.DataFrame, column: str, train_setting) -> pd.DataFrame:
+    """``DR = (SR_train - SR_test) / SR_train`` in percent, per method (rows) and setting."""
+    table = summary.pivot(index="method", columns=column, values="success_rate")
+    if train_setting not in table.columns:
+        return pd.DataFrame()
+    reference = table[train_setting].replace(0, np.nan)
+    rates = table.sub(reference, axis=0).mul(-100).div(reference, axis=0)
+    return rates.loc[method_order(rates.index)]
+
+
+def comparison_table(summary: pd.DataFrame) -> pd.DataFrame:
+    """SR and flowtime increase per method (rows) and number of agents (columns)."""
+    table = summary.pivot(
+        index="method", columns="num_agents", values=["success_rate", "flowtime_increase"]
+    )
+    table = table.loc[method_order(table.index)]
+    table.columns = [
+        f"{'SR' if metric == 'success_rate' else 'FI'} {n}" for metric, n in table.columns
+    ]
+    return table[sorted(table.columns, key=lambda c: (c.split()[0] != "SR", int(c.split()[1])))]
+
+
+# ----- training runs -----------------------------------------------------------------------
+
+
+def run_method(run_name: str, experiment: str) -> str | None:
+    """``cpu-tokf_sage-k3`` -> ``tokf_sage_k3``; ``cpu-none-k1`` -> ``cnn_only``; else None."""
+    match = re.fullmatch(rf"{re.escape(experiment)}-(none|gso|sage|tokf_sage)-k(\d+)", run_name)
+    if not match:
+        return None
+    graph, hops = match.groups()
+    return "cnn_only" if graph == "none" else f"{graph}_k{hops}"
+
+
+def run_history(run_dir: str | Path) -> pd.DataFrame:
+    """One row per epoch from a run's CSV log (Lightning writes each epoch over several rows)."""
+    metrics = pd.read_csv(Path(run_dir) / "csv" / "metrics.csv")
+    metrics = metrics.dropna(subset=["epoch"]).groupby("epoch", as_index=False).first()
+    return metrics.drop(columns=["step"], errors="ignore")
+
+
+def load_training(runs_dir: str | Path, zoo_dir: str | Path, experiment: str) -> dict[str, dict]:
+    """Per learned method: ``history`` (a row per epoch), ``init`` thetas, ``train_time_s``.
+
+    Run folders of ``experiment`` come first; a method without one falls back to its card in
+    ``zoo_dir`` (so a fresh machine can draw Figs 7-8 and Table 1 from the shipped models).
+    """
+    found: dict[str, dict] = {}
+    for run_dir in sorted(Path(runs_dir).glob("*/")):
+        name = run_method(run_dir.name, experiment)
+        if name is None or not (run_dir / "csv" / "metrics.csv").is_file():
+            continue
+        hparams = yaml.safe_load((run_dir / "csv" / "hparams.yaml").read_text()) or {}
+        summary_file = run_dir / "run.json"
+        summary = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
+        found[name] = {
+            "history": run_history(run_dir),
+            "model": hparams.get("model", {}),
+            "train_time_s": summary.get("train_time_s"),
+            "source": str(run_dir),
+        }
+    for card_file in sorted(Path(zoo_dir).glob("*.json")):
+        card = json.loads(card_file.read_text())
+        name = card.get("name", card_file.stem)
+        if name in found or "history" not in card:
+            continue
+        found[name] = {
+            "history": pd.DataFrame(card["history"]),
+            "model": card["config"]["model"],
+            "train_time_s": card["training"].get("train_time_s"),
+            "source": str(card_file),
+        }
+    return found
+
+
+def load_ablations(runs_dir: str | Path, experiment: str) -> pd.DataFrame:
+    """Every ``<experiment>-ablation-<what>-<value>`` run: its best validation success rate."""
+    rows = []
+    for run_dir in sorted(Path(runs_dir).glob(f"{experiment}-ablation-*/")):
+        summary_file = run_dir / "run.json"
+        if not summary_file.is_file():
+            continue
+        summary = json.loads(summary_file.read_text())
+        what, _, value = run_dir.name.removeprefix(f"{experiment}-ablation-").partition("-")
+        rows.append(
+            {
+                "ablation": what,
+                "value": value,
+                "best_val_success_rate": summary.get("best_val_success_rate"),
+                "epochs": summary.get("epochs"),
+                "train_time_s": summary.get("train_time_s"),
+                **{f"end {k}": v for k, v in (summary.get("thetas") or {}).items()},
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def theta_table(training: dict[str, dict]) -> pd.DataFrame:
+    """Table 1: theta_towards / theta_backwards at init, mid-training and the last epoch."""
+    rows = []
+    for name in method_order(training):
+        run = training[name]
+        history = run["history"]
+        if THETA_TOWARDS not in history.columns or history[THETA_TOWARDS].isna().all():
+            continue
+        history = history.dropna(subset=[THETA_TOWARDS])
+        middle = history.iloc[(len(history) - 1) // 2]
+        last = history.iloc[-1]
+        rows.append(
+            {
+                "method": name,
+                "init towards": run["model"].get("theta_towards"),
+                "init backwards": run["model"].get("theta_backwards"),
+                "mid epoch": int(middle["epoch"]) + 1,
+                "mid towards": middle[THETA_TOWARDS],
+                "mid backwards": middle[THETA_BACKWARDS],
+                "end epoch": int(last["epoch"]) + 1,
+                "end towards": last[THETA_TOWARDS],
+                "end backwards": last[THETA_BACKWARDS],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def epoch_times(training: dict[str, dict]) -> pd.DataFrame:
+    """Fig 8: median wall time per training epoch and the run's total, per method."""
+    rows = []
+    for name in method_order(training):
+        history = training[name]["history"]
+        if "time/epoch_s" not in history.columns:
+            continue
+        rows.append(
+            {
+                "method": name,
+                "median_epoch_s": float(history["time/epoch_s"].median()),
+                "epochs": int(history["time/epoch_s"].notna().sum()),
+                "train_time_s": training[name]["train_time_s"],
+            }
+        )
+    return pd.DataFrame(rows)
