@@ -4,6 +4,8 @@
 #   tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo   # the main job's set
 #   tokf-evaluate --config-dir sweeps --config-name fig5_6 zoo=outputs/zoo  # freshly trained models
 #   ... hydra/launcher=submitit_slurm                                       # on a SLURM cluster
+#   ... 'hydra.sweeper.grid_params.policy="orca,expert"'                    # other methods (quoted:
+#                                         a bare policy=a,b would add a grid beside this one)
 # Each job writes outputs/eval/<eval_data>/<split>/<policy>/; tokf-report reads them all.
 defaults:
   - evaluate
@@ -17,7 +19,6 @@ policy: tokf_sage_k3
 instances: outputs/data/${eval_data}/${split}
 out_dir: outputs/eval/${eval_data}/${split}/${policy}
 threads: 1      # one process per core (the launcher runs n_jobs of them)
-progress: false # sixty jobs' bars would interleave; the launcher logs each job
 
 hydra:
   mode: MULTIRUN

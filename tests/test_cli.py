@@ -91,3 +91,12 @@ def test_solve_errors_are_one_clear_line_and_keep_the_old_output(tmp_path):
     )
     assert hopeless.returncode == 2 and "unsolved within" in hopeless.stderr
     assert out.read_text() == "previous result\n"
+
+
+def test_animate_and_report_errors_are_one_clear_line(tmp_path):
+    missing = run("tokf-animate", f"eval_dir={tmp_path / 'nowhere'}")
+    assert missing.returncode == 2 and "nowhere" in missing.stderr
+    assert "Traceback" not in missing.stderr
+    typo = run("tokf-report", "agent_data=demo", f"out_dir={tmp_path / 'report'}")
+    assert typo.returncode != 0 and "agent_data" in typo.stderr
+    assert not (tmp_path / "report").exists()

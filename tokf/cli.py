@@ -216,7 +216,7 @@ def animate(cfg: DictConfig) -> None:
     log.info("animation written: %s", path)
 
 
-@hydra.main(config_path=CONFIG_PATH, config_name="zoo", version_base="1.3")
+@hydra.main(config_path=CONFIG_PATH, config_name="zoo_export", version_base="1.3")
 @_user_errors
 def zoo(cfg: DictConfig) -> None:
     """``tokf-zoo``: finished training runs -> named models with their cards."""

@@ -67,11 +67,14 @@ def test_zoo_export_evaluates_and_cards_each_model(swept):
     )
     assert result.returncode == 0, result.stderr[-3000:]
     assert sorted(p.name for p in (swept / "zoo").iterdir()) == [
+        "README.md",
         "sage_k3.json",
         "sage_k3.pt",
         "tokf_sage_k3.json",
         "tokf_sage_k3.pt",
     ]
+    index = (swept / "zoo" / "README.md").read_text()
+    assert "| `tokf_sage_k3` |" in index and "| `sage_k3` |" in index
     card = json.loads((swept / "zoo" / "tokf_sage_k3.json").read_text())
     assert card["command"] == (
         f"tokf-train experiment=smoke logger=csv data_dir={swept}/smoke "

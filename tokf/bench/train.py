@@ -1,6 +1,6 @@
 """Training and rollout benchmarks: agent-samples/s, agent-steps/s, peak memory.
 
-    python -m tokf.bench train [--threads 2] [--steps 30]
+    python -m tokf.bench train [--threads 2] [--steps 30] [--side-by-side]
 
 Training: forward + backward + Adam step at a batch of 64 cases-at-a-step (10 agents each,
 so 640 agent-samples), per model family, on batches drawn from an ExpertStepStore over random
@@ -131,6 +131,8 @@ def _peak_rss_mb() -> float:
 
 def _child(part: str, threads: int, steps: int) -> dict:
     torch.set_num_threads(threads)
+    if part == "train_default":  # what tokf-train runs on CPU: bf16 autocast + channels-last
+        return {"rate": train_throughput("tokf_sage", 3, "bf16+channels_last", steps, _store())}
     if part == "train":
         store = _store(16)
         rate = train_throughput("tokf_sage", 3, "fp32", steps, store)
@@ -139,14 +141,54 @@ def _child(part: str, threads: int, steps: int) -> dict:
     return {"rate": rate, "peak_rss_mb": _peak_rss_mb()}
 
 
+def _launch(part: str, threads: int, steps: int) -> subprocess.Popen:
+    command = [sys.executable, "-m", "tokf.bench.train", "--child", part]
+    command += ["--threads", str(threads), "--steps", str(steps)]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+
+
+def _rate(process: subprocess.Popen) -> float:
+    output, _ = process.communicate()
+    if process.returncode:
+        raise RuntimeError(f"benchmark child failed with status {process.returncode}")
+    return json.loads(output.strip().splitlines()[-1])["rate"]
+
+
+def side_by_side(steps: int) -> None:
+    """Is one run with 2 threads or two 1-thread runs at once the better use of 2 cores?
+
+    Measures the training step only (tokf_sage K=3, the CPU default precision and layout);
+    an epoch also runs validation rollouts and the online expert, mostly single-threaded, which
+    side-by-side runs overlap as well.
+    """
+    one = _rate(_launch("train_default", 2, steps))
+    pair = [_launch("train_default", 1, steps) for _ in range(2)]
+    rates = [_rate(process) for process in pair]
+    print("training step, tokf_sage K=3, bf16 + channels-last, agent-samples/s:")
+    print(f"  one process, 2 threads:        {one:8,.0f}")
+    each = " + ".join(f"{rate:,.0f}" for rate in rates)
+    print(f"  two processes, 1 thread each:  {sum(rates):8,.0f} ({each})")
+    print(f"  ratio (two / one):             {sum(rates) / one:8.2f}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--threads", type=int, default=torch.get_num_threads())
     parser.add_argument("--steps", type=int, default=20, help="timed steps per measurement")
-    parser.add_argument("--child", choices=["train", "rollout"], help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--side-by-side",
+        action="store_true",
+        help="only: one 2-thread training process vs two 1-thread ones at once (aggregate)",
+    )
+    parser.add_argument(
+        "--child", choices=["train", "train_default", "rollout"], help=argparse.SUPPRESS
+    )
     args = parser.parse_args(argv)
     if args.child:
         print(json.dumps(_child(args.child, args.threads, args.steps)))
+        return
+    if args.side_by_side:
+        side_by_side(args.steps)
         return
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {args.threads} threads, batch {BATCH} cases x 10 agents")

@@ -256,6 +256,7 @@ def build_report(
     else:
         missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
 
+    sections.append(_differences(training, experiment))
     if (out_dir / "animation.gif").is_file():
         sections.append("## Animation\n\n![a rollout](animation.gif)\n")
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
@@ -275,6 +276,39 @@ def build_report(
     atomic_write_text(readme, text)
     log.info("report -> %s (%d sections, %d missing)", readme, len(sections), len(missing))
     return readme
+
+
+def _differences(training: dict[str, dict], experiment: str) -> str:
+    """Why our numbers differ from the paper's, with the facts that say so."""
+    epochs = sorted({len(run["history"]) for run in training.values()})
+    trained = (
+        f"our models trained {', '.join(map(str, epochs))} epochs"
+        if epochs
+        else "our models' training is not recorded here"
+    )
+    return (
+        "## Where we differ from the paper, and why\n\n"
+        "- **Scale of training.** The paper trains 100 epochs on 30,000 cases (`data=paper`); "
+        + (
+            f"{trained} on the `cpu` dataset (5,000 cases, 1/6 of it) in about 20 minutes each "
+            "on 2 CPU cores. Absolute success rates are therefore lower than the paper's; the "
+            if experiment == "cpu"
+            else f"{trained} with `experiment={experiment}`; the "
+        )
+        + "comparisons between methods, trained identically, are the point of this report. "
+        "`make reproduce EXPERIMENT=paper` runs the paper's scale.\n"
+        "- **One run per model.** Differences of a few points of success rate between two "
+        "models are within the spread of training seeds and of the test set's size (the "
+        "binomial standard error at SR 0.3 over 20 cases is 0.10, over 100 cases 0.05).\n"
+        "- **Discrete-ORCA** is our implementation of van den Berg et al.'s ORCA with a "
+        'discretized velocity (README, "Discrete-ORCA"); its exact settings in the paper are '
+        "not given, so its numbers are an honest ORCA's, not the paper's.\n"
+        "- **Training time** is measured on 2 CPU cores with two runs side by side, not on an "
+        "RTX 3090; the ratio between methods is what compares.\n"
+        "- **Expert.** Cases with more robots are solved by CBS within a node budget and by "
+        "ECBS (w = 1.1) beyond it, as Li et al.; flowtime increase is relative to that "
+        "reference.\n"
+    )
 
 
 def _ratio(times: pd.DataFrame, numerator: str, denominator: str) -> str:

@@ -178,13 +178,14 @@ def run_cases(
     batch_size: int = 64,
     seed: int = 0,
     progress: bool = True,
+    desc: str = "rollout",
 ) -> list[CaseOutcome]:
     """Roll out every case, batching cases of equal agent count and map size."""
     groups: dict[tuple, list[int]] = defaultdict(list)
     for index, case in enumerate(cases):
         groups[(case.num_agents, case.obstacles.shape)].append(index)
     outcomes: list[CaseOutcome | None] = [None] * len(cases)
-    bar = tqdm(total=len(cases), desc="rollout", unit="case", disable=not progress)
+    bar = tqdm(total=len(cases), desc=desc, unit="case", disable=not progress)
     for members in groups.values():
         for first in range(0, len(members), batch_size):
             chunk = members[first : first + batch_size]
@@ -337,7 +338,9 @@ def evaluate_policy(
     )
     cases = load_cases(instances, num_agents, expert_solver, expert_time_limit, progress)
     runner = expert_for(cases) if loaded is None else loaded
-    outcomes = run_cases(runner, cases, batch_size=batch_size, seed=seed, progress=progress)
+    # name the bar: a sweep runs many evaluations side by side
+    desc = f"{Path(str(policy)).stem} on {Path(instances).name}"
+    outcomes = run_cases(runner, cases, batch_size, seed, progress, desc)
     return write_outputs(
         out_dir,
         cases,

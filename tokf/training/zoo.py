@@ -162,8 +162,48 @@ def export_zoo(
         atomic_write_text(zoo_dir / f"{name}.json", json.dumps(card, indent=2) + "\n")
         written.append(target)
         log.info("%s -> %s", out_dir, target)
+    if written:
+        write_index(zoo_dir)
     if not written:
         raise FileNotFoundError(
             f"no finished run to export under {jobs!r} (names: {names}, experiment: {experiment})"
         )
     return written
+
+
+def write_index(zoo_dir: str | Path) -> Path:
+    """``<zoo_dir>/README.md``: every model card of the folder as one table."""
+    zoo_dir = Path(zoo_dir)
+    lines = [
+        "# Shipped models",
+        "",
+        'Load one by name: `tokf.load_policy("tokf_sage_k3")`, or '
+        "`tokf-evaluate policy=tokf_sage_k3 ...`. Each `<name>.json` is the model's card: the "
+        "config and command that trained it, its per-epoch history and its test metrics. "
+        "Written by `tokf-zoo`.",
+        "",
+        "| name | test SR | test FI | test cases | epochs | best val SR | train time | command |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for card_file in sorted(zoo_dir.glob("*.json")):
+        card = json.loads(card_file.read_text())
+        test, training = card.get("test", {}), card["training"]
+
+        def number(value, digits=3):
+            return "–" if value is None else f"{value:.{digits}f}"
+
+        lines.append(
+            f"| `{card['name']}` | {number(test.get('success_rate'))} "
+            f"| {number(test.get('flowtime_increase'))} | {test.get('cases', '–')} "
+            f"| {training.get('epochs')} | {number(training.get('best_val_success_rate'), 2)} "
+            f"| {training.get('train_time_s', 0) / 60:.0f} min | `{card['command']}` |"
+        )
+    first = next(iter(sorted(zoo_dir.glob("*.json"))), None)
+    if first is not None:
+        card = json.loads(first.read_text())
+        lines += ["", f"Trained and tested on: {card['machine']}."]
+        if "test" in card:
+            lines += [f"Test set: `{card['test']['instances']}`."]
+    index = zoo_dir / "README.md"
+    atomic_write_text(index, "\n".join(lines) + "\n")
+    return index

@@ -1,4 +1,5 @@
 # tokf-zoo: ship finished training runs as named models with a card (config, command, metrics).
+# (Named zoo_export, not zoo: sweeps/zoo.yaml is the sweep that trains them.)
 #   tokf-zoo                                    # the zoo sweep's runs -> tokf/zoo (shipped)
 #   tokf-zoo out_dir=outputs/zoo-cpu            # a fresh reproduction's own zoo
 #   tokf-zoo 'jobs=outputs/runs/*/hydra' names=[tokf_sage_k3]

@@ -1,0 +1,77 @@
+"""Every sweep file composes with its command, and its grid names things that exist."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+from support import REPO, run
+
+from tokf.report.results import METHODS
+
+SWEEPS = REPO / "sweeps"
+TRAINING = [
+    "zoo",
+    "fig7",
+    "fig8",
+    "table1",
+    "ablation_num_samples",
+    "ablation_theta_init",
+    "ablation_weighting",
+]
+EVALUATION = ["fig5_6", "fig9", "table2"]
+
+
+def composed(command: str, name: str, part: str) -> dict:
+    result = run(command, "--config-dir", str(SWEEPS), "--config-name", name, "--cfg", part)
+    assert result.returncode == 0, result.stderr[-2000:]
+    return yaml.safe_load(result.stdout)
+
+
+def test_every_sweep_file_is_listed_here():
+    files = {p.stem for p in SWEEPS.glob("*.yaml")} - {"train_base"}
+    assert files == set(TRAINING) | set(EVALUATION)
+
+
+@pytest.mark.parametrize("name", TRAINING)
+def test_training_sweeps_name_real_models_and_distinct_runs(name):
+    sweeper = composed("tokf-train", name, "hydra")["hydra"]["sweeper"]
+    assert sweeper["_target_"].endswith("ListSweeper")
+    lists = sweeper["list_params"]
+    if lists:
+        lengths = {len(values) for values in lists.values()}
+        assert len(lengths) == 1, f"{name}: zipped lists of different lengths {lists}"
+        models = set(lists.get("model", []))
+    else:
+        models = set(str(sweeper["grid_params"]["model"]).split(","))
+    assert models <= {p.stem for p in (REPO / "conf" / "model").glob("*.yaml")}
+    job = composed("tokf-train", name, "job")
+    assert job["threads"] == 1 and job["resume"] == "auto"
+    if name.startswith("ablation"):
+        # ablation runs must not land in (and resume) the zoo's run folders
+        assert "ablation" in job["run_name"]
+
+
+@pytest.mark.parametrize("name", EVALUATION)
+def test_evaluation_sweeps_name_known_methods_and_existing_splits(name):
+    grid = composed("tokf-evaluate", name, "hydra")["hydra"]["sweeper"]["grid_params"]
+    policies = grid["policy"].split(",")
+    assert set(policies) <= set(METHODS)
+    job = composed("tokf-evaluate", name, "job")
+    data = yaml.safe_load((REPO / "conf" / "data" / f"{job['eval_data']}.yaml").read_text())
+    assert set(grid["split"].split(",")) <= set(data["splits"])
+    assert job["out_dir"].endswith("${policy}") and "${split}" in job["out_dir"]
+
+
+def test_the_demo_set_covers_the_figure_splits():
+    demo = yaml.safe_load(Path(REPO / "conf" / "data" / "demo.yaml").read_text())
+    agents = yaml.safe_load((REPO / "conf" / "data" / "gen_agents.yaml").read_text())
+    assert set(demo["splits"]) == set(agents["splits"])
+
+
+def test_no_sweep_is_shadowed_by_a_command_config():
+    # conf/ comes first on the search path: a conf/<name>.yaml would silently replace the sweep
+    assert not {p.stem for p in SWEEPS.glob("*.yaml")} & {
+        p.stem for p in (REPO / "conf").glob("*.yaml")
+    }
