@@ -23,8 +23,9 @@ TRAINING = [
 EVALUATION = ["fig5_6", "fig9", "table2"]
 
 
-def composed(command: str, name: str, part: str) -> dict:
-    result = run(command, "--config-dir", str(SWEEPS), "--config-name", name, "--cfg", part)
+def composed(command: str, name: str) -> dict:
+    """The job's config with its ``hydra`` node, as the command composes it."""
+    result = run(command, "--config-dir", str(SWEEPS), "--config-name", name, "--cfg", "all")
     assert result.returncode == 0, result.stderr[-2000:]
     return yaml.safe_load(result.stdout)
 
@@ -36,7 +37,8 @@ def test_every_sweep_file_is_listed_here():
 
 @pytest.mark.parametrize("name", TRAINING)
 def test_training_sweeps_name_real_models_and_distinct_runs(name):
-    sweeper = composed("tokf-train", name, "hydra")["hydra"]["sweeper"]
+    job = composed("tokf-train", name)
+    sweeper = job["hydra"]["sweeper"]
     assert sweeper["_target_"].endswith("ListSweeper")
     lists = sweeper["list_params"]
     if lists:
@@ -46,7 +48,6 @@ def test_training_sweeps_name_real_models_and_distinct_runs(name):
     else:
         models = set(str(sweeper["grid_params"]["model"]).split(","))
     assert models <= {p.stem for p in (REPO / "conf" / "model").glob("*.yaml")}
-    job = composed("tokf-train", name, "job")
     assert job["threads"] == 1 and job["resume"] == "auto"
     if name.startswith("ablation"):
         # ablation runs must not land in (and resume) the zoo's run folders
@@ -55,10 +56,10 @@ def test_training_sweeps_name_real_models_and_distinct_runs(name):
 
 @pytest.mark.parametrize("name", EVALUATION)
 def test_evaluation_sweeps_name_known_methods_and_existing_splits(name):
-    grid = composed("tokf-evaluate", name, "hydra")["hydra"]["sweeper"]["grid_params"]
+    job = composed("tokf-evaluate", name)
+    grid = job["hydra"]["sweeper"]["grid_params"]
     policies = grid["policy"].split(",")
     assert set(policies) <= set(METHODS)
-    job = composed("tokf-evaluate", name, "job")
     data = yaml.safe_load((REPO / "conf" / "data" / f"{job['eval_data']}.yaml").read_text())
     assert set(grid["split"].split(",")) <= set(data["splits"])
     assert job["out_dir"].endswith("${policy}") and "${split}" in job["out_dir"]

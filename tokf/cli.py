@@ -116,13 +116,19 @@ def train(cfg: DictConfig) -> None:
     from hydra.utils import instantiate
     from lightning.pytorch import seed_everything
 
-    from tokf.training.fit import fit, resume_path
+    from tokf.training.fit import finished, fit, resume_path
 
     if cfg.model.fov != 2 * cfg.world.obs_radius + 1:
         raise ValueError(
             f"model.fov={cfg.model.fov} does not match world.obs_radius="
             f"{cfg.world.obs_radius} (fov = 2 * obs_radius + 1)"
         )
+    if cfg.resume == "auto" and finished(cfg.out_dir, cfg.trainer.max_epochs):
+        # a rerun sweep leaves finished runs (their logs, times and policy) as they are
+        log.info(
+            "%s: already trained %d epochs; nothing to do", cfg.out_dir, cfg.trainer.max_epochs
+        )
+        return
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
     # Lightning installs console handlers of its own; Hydra's root handler prints once.

@@ -86,7 +86,7 @@ def _curve_figure(summary: pd.DataFrame, column: str, ylabel: str, x: str, xlabe
     axis.set_xlabel(xlabel)
     axis.set_ylabel(ylabel)
     axis.grid(alpha=0.3)
-    axis.legend(fontsize=7, ncol=2)
+    axis.legend(fontsize=7, bbox_to_anchor=(1.02, 1), loc="upper left")
     return figure, axis
 
 
@@ -153,7 +153,7 @@ def build_report(
             axis.set_ylabel("decrease rate of success rate (%)")
             axis.set_title("Fig 9: generalization to more robots")
             axis.grid(alpha=0.3)
-            axis.legend(fontsize=7, ncol=2)
+            axis.legend(fontsize=7, bbox_to_anchor=(1.02, 1), loc="upper left")
             _save(figure, out_dir, "fig9_decrease_rate")
             worst = rates.loc[[m for m in rates.index if m.startswith("tokf_sage")]].max().max()
             sections.append(

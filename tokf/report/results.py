@@ -30,7 +30,7 @@ class Method:
 
 
 METHODS: dict[str, Method] = {
-    "expert": Method("Expert (CBS)", "reference"),
+    "expert": Method("Expert (CBS; ECBS beyond its budget)", "reference"),
     "orca": Method("discrete-ORCA", "baseline"),
     "cnn_only": Method("CNN-only", "baseline"),
     "gso_k3": Method("GNN-GSO (K=3)", "gso", 3),

@@ -32,6 +32,14 @@ def resume_path(out_dir: str | Path, resume: bool | str) -> str | None:
     return str(path)
 
 
+def finished(out_dir: str | Path, max_epochs: int) -> bool:
+    """The run in ``out_dir`` already trained ``max_epochs`` epochs and exported its policy."""
+    summary = Path(out_dir) / "run.json"
+    if not summary.is_file() or not (Path(out_dir) / "policy.pt").is_file():
+        return False
+    return json.loads(summary.read_text()).get("epochs", 0) >= max_epochs
+
+
 def fit(
     trainer: Trainer,
     module: ImitationModule,
