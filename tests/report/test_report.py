@@ -48,7 +48,7 @@ def write_eval(
                     "makespan_opt": 15,
                     "shielded_moves": 0,
                     "runtime_s": 0.1,
-                    "agents_on_goal": num_agents,
+                    "agents_on_goal": num_agents if success else num_agents - 1,
                     "deadlock": False,
                     "max_steps": 45,
                     "expert_solved": True,
@@ -109,7 +109,16 @@ def test_decrease_rate_is_relative_to_the_training_setting(eval_dir):
 def test_comparison_table_has_sr_then_fi_columns_per_agent_count(eval_dir):
     summary = results.by_num_agents(results.load_evaluations(eval_dir, "gen_agents"))
     table = results.comparison_table(summary)
-    assert list(table.columns) == ["SR 10", "SR 20", "FI 10", "FI 20"]
+    assert list(table.columns) == [
+        "SR 10",
+        "SR 20",
+        "FI 10",
+        "FI 20",
+        "on goal 10",
+        "on goal 20",
+    ]
+    # orca at 10 robots: one success, three cases with one robot short of its goal
+    assert table.loc["orca", "on goal 10"] == pytest.approx((1 + 3 * 0.9) / 4)
     assert table.loc["tokf_sage_k3", "SR 20"] == 0.75
 
 
@@ -146,7 +155,7 @@ def test_build_report_writes_figures_tables_and_readme(eval_dir, tmp_path):
     assert sizes.loc["TOKF-GraphSAGE (K=3)", "30x30"] == pytest.approx(25.0)
     assert sizes.loc["paper: TOKF (K=3)", "30x30"] == 3.14
     text = readme.read_text()
-    assert "TOKF >= GraphSAGE at K=3: **holds**" in text
+    assert "TOKF >= GraphSAGE at K=3: mean SR over 10-20 robots: **holds** (0.875 vs 0.625)" in text
     assert "GNNs beat discrete-ORCA" in text and "**holds**" in text
     assert "theta_towards > theta_backwards after training: **holds**" in text
     assert "TOKF/GraphSAGE (K=3) time per epoch: ours 0.52" in text  # medians 11 s vs 21 s

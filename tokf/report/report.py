@@ -7,6 +7,7 @@ main job (evaluation only) and a full reproduction (training too) share one comm
 
 from __future__ import annotations
 
+import json
 import logging
 from datetime import UTC, datetime
 from pathlib import Path
@@ -65,15 +66,41 @@ def _save(figure: plt.Figure, out_dir: Path, stem: str) -> list[Path]:
 def _write_table(table: pd.DataFrame, out_dir: Path, stem: str, floatfmt: str = ".3f") -> str:
     """CSV and Markdown side by side; returns the Markdown for the README."""
     atomic_write_text(out_dir / f"{stem}.csv", table.to_csv())
+    markdown = _markdown(table, floatfmt)
+    atomic_write_text(out_dir / f"{stem}.md", markdown + "\n")
+    return markdown
 
+
+def _markdown(table: pd.DataFrame, floatfmt: str = ".3f") -> str:
     def cell(value):
         if isinstance(value, float):
             return "" if value != value else f"{value + 0.0:{floatfmt}}"  # NaN blank, no -0.00
         return value
 
-    # Formatted per cell: tabulate would turn a frame's int columns into floats.
-    markdown = table.astype(object).map(cell).to_markdown(disable_numparse=True, stralign="right")
-    atomic_write_text(out_dir / f"{stem}.md", markdown + "\n")
+    # Formatted per cell (tabulate would turn a frame's int columns into floats); names left,
+    # numbers right.
+    return (
+        table.astype(object)
+        .map(cell)
+        .to_markdown(disable_numparse=True, colalign=("left",) + ("right",) * table.shape[1])
+    )
+
+
+def _comparison_markdown(comparison: pd.DataFrame, out_dir: Path) -> str:
+    """One CSV with every column; in Markdown one table per measure (rows: methods)."""
+    _write_table(comparison, out_dir, "table_comparison")
+    parts = []
+    for measure, title in (
+        ("SR", "success rate"),
+        ("FI", "flowtime increase"),
+        ("on goal", "robots on goal"),
+    ):
+        columns = [c for c in comparison.columns if c.rsplit(" ", 1)[0] == measure]
+        table = comparison[columns].rename(columns=lambda c: c.rsplit(" ", 1)[1])
+        table.columns.name = None
+        parts.append(f"**{title}** by number of robots\n\n" + _markdown(table))
+    markdown = "\n\n".join(parts)
+    atomic_write_text(out_dir / "table_comparison.md", markdown + "\n")
     return markdown
 
 
@@ -130,6 +157,12 @@ def build_report(
         )
         axis.set_title("Fig 6: flowtime increase over the expert (successful cases)")
         _save(figure, out_dir, "fig6_flowtime_increase")
+        figure, axis = _curve_figure(
+            summary, "robots_on_goal", "robots on goal at the end", "num_agents", "number of robots"
+        )
+        axis.set_ylim(-0.02, 1.02)
+        axis.set_title("Robots on their goal at the end (all cases)")
+        _save(figure, out_dir, "fig5b_robots_on_goal")
         comparison = _labelled(results.comparison_table(summary))
         counts = summary.groupby("num_agents")["cases"].max().to_dict()
         sections.append(
@@ -137,9 +170,12 @@ def build_report(
             f"Success rate (SR) and flowtime increase (FI, successful cases) on `{agents_data}`: "
             "20x20 maps, 10% obstacles, cases per agent count: "
             + ", ".join(f"{n}: {c}" for n, c in counts.items())
-            + ". FI is left blank where a method solved nothing.\n\n"
-            + _write_table(comparison, out_dir, "table_comparison")
-            + "\n\n![Fig 5](fig5_success_rate.png) ![Fig 6](fig6_flowtime_increase.png)\n"
+            + '. FI is left blank where a method solved nothing. "on goal": the fraction of '
+            "robots standing on their goal when the episode ends (success needs all of them), "
+            "over all cases.\n\n"
+            + _comparison_markdown(comparison, out_dir)
+            + "\n\n![Fig 5](fig5_success_rate.png) ![Fig 6](fig6_flowtime_increase.png) "
+            "![robots on goal](fig5b_robots_on_goal.png)\n"
         )
         rates = results.decrease_rate(summary, "num_agents", TRAIN_AGENTS)
         learned = [m for m in rates.index if m in results.LEARNED]
@@ -163,6 +199,22 @@ def build_report(
                 + f"\n\nPaper: at most {PAPER_MAX_DR_AGENTS}% for TOKF. Ours: at most "
                 f"{worst:.1f}% for TOKF.\n\n![Fig 9](fig9_decrease_rate.png)\n"
             )
+
+    zoo_test = results.zoo_test_table(zoo_dir)
+    if not zoo_test.empty:
+        instances = {
+            json.loads(f.read_text()).get("test", {}).get("instances")
+            for f in Path(zoo_dir).glob("*.json")
+        } - {None}
+        sections.append(
+            "## The shipped models on their test split\n\n"
+            f"From the model cards in `{zoo_dir}` (test set: "
+            + ", ".join(f"`{i}`" for i in sorted(instances))
+            + "; 10 robots on 20x20, the training distribution). With hundreds of cases, this "
+            "is the most precise comparison at 10 robots.\n\n"
+            + _write_table(_labelled(zoo_test), out_dir, "table_zoo_test")
+            + "\n"
+        )
 
     agents_summary = None if agents_cases.empty else summary
 
@@ -243,7 +295,7 @@ def build_report(
         )
     else:
         missing.append("Table 1: no TOKF training history")
-    claims = _claims(agents_summary, thetas)
+    claims = _claims(agents_summary, zoo_test, thetas)
     if claims:
         sections.insert(1 if agents_summary is not None else 0, claims)
     ablations = results.load_ablations(runs_dir, experiment)
@@ -322,9 +374,25 @@ def _verdict(holds: bool) -> str:
     return "**holds**" if holds else "**does not hold**"
 
 
-def _claims(summary: pd.DataFrame | None, thetas: pd.DataFrame) -> str:
-    """The paper's qualitative claims, each checked on our numbers."""
-    lines = [] if summary is None else _success_claims(summary)
+def _claims(summary: pd.DataFrame | None, zoo_test: pd.DataFrame, thetas: pd.DataFrame) -> str:
+    """The paper's qualitative claims, each checked on every measure we have of it."""
+    measures: dict[str, pd.Series] = {}
+    if not zoo_test.empty:
+        measures["SR on the test split (10 robots)"] = zoo_test["SR"]
+    if summary is not None:
+        for column, name in (("success_rate", "mean SR"), ("robots_on_goal", "mean on-goal")):
+            table = summary.pivot(index="method", columns="num_agents", values=column)
+            counts = f"{table.columns.min()}-{table.columns.max()}"
+            measures[f"{name} over {counts} robots"] = table.mean(axis=1)
+    lines = []
+    for claim, check in _CLAIMS:
+        verdicts = [
+            f"{measure}: {verdict}"
+            for measure, scores in measures.items()
+            if (verdict := check(scores)) is not None
+        ]
+        if verdicts:
+            lines.append(f"- {claim}: " + "; ".join(verdicts) + ".")
     if not thetas.empty:
         holds = thetas["end towards"] > thetas["end backwards"]
         values = ", ".join(
@@ -339,42 +407,56 @@ def _claims(summary: pd.DataFrame | None, thetas: pd.DataFrame) -> str:
         )
     if not lines:
         return ""
-    return "## The paper's claims on our numbers\n\n" + "\n".join(lines) + "\n"
+    return (
+        "## The paper's claims on our numbers\n\n"
+        "Each claim is checked on every measure available; with one training run per model "
+        "and tens of cases per robot count, a margin of a few hundredths is noise.\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
 
 
-def _success_claims(summary: pd.DataFrame) -> list[str]:
-    sr = summary.pivot(index="method", columns="num_agents", values="success_rate")
-    mean_sr = sr.mean(axis=1)
-    lines = []
-    verdict = _verdict
+def _beats(baseline: str):
+    def check(scores: pd.Series) -> str | None:
+        gnns = [m for m in scores.index if METHODS.get(m) and METHODS[m].hops > 0]
+        if baseline not in scores or not gnns:
+            return None
+        margins = scores[gnns] - scores[baseline]
+        return (
+            f"{_verdict(bool((margins > 0).all()))} (margins {margins.min():+.3f} to "
+            f"{margins.max():+.3f})"
+        )
 
-    gnns = [m for m in mean_sr.index if METHODS.get(m) and METHODS[m].hops > 0]
-    for baseline in ("orca", "cnn_only"):
-        if baseline in mean_sr and gnns:
-            margins = {m: mean_sr[m] - mean_sr[baseline] for m in gnns}
-            lines.append(
-                f"- GNNs beat {label(baseline)} (mean SR over agent counts): "
-                f"{verdict(min(margins.values()) > 0)}; margin from {min(margins.values()):+.3f} "
-                f"to {max(margins.values()):+.3f}."
-            )
-    for k in (1, 2, 3):
-        tokf, sage = f"tokf_sage_k{k}", f"sage_k{k}"
-        if tokf in sr.index and sage in sr.index:
-            wins = int((sr.loc[tokf] >= sr.loc[sage]).sum())
-            lines.append(
-                f"- TOKF >= GraphSAGE at K={k}: {verdict(mean_sr[tokf] >= mean_sr[sage])} on "
-                f"the mean ({mean_sr[tokf]:.3f} vs {mean_sr[sage]:.3f}); at {wins} of "
-                f"{sr.shape[1]} agent counts."
-            )
-    for family in ("sage", "tokf_sage"):
-        names = [f"{family}_k{k}" for k in (1, 2, 3) if f"{family}_k{k}" in mean_sr]
-        if len(names) > 1:
-            values = [mean_sr[n] for n in names]
-            rising = all(b >= a for a, b in zip(values, values[1:]))
-            lines.append(
-                f"- SR rises with K for {METHODS[names[0]].label.split(' (')[0]}: "
-                f"{verdict(rising)} (mean SR "
-                + ", ".join(f"K={METHODS[n].hops}: {v:.3f}" for n, v in zip(names, values))
-                + ")."
-            )
-    return lines
+    return check
+
+
+def _tokf_at_least_sage(hops: int):
+    def check(scores: pd.Series) -> str | None:
+        tokf, sage = f"tokf_sage_k{hops}", f"sage_k{hops}"
+        if tokf not in scores or sage not in scores:
+            return None
+        holds = scores[tokf] >= scores[sage]
+        return f"{_verdict(holds)} ({scores[tokf]:.3f} vs {scores[sage]:.3f})"
+
+    return check
+
+
+def _rising_with_k(family: str):
+    def check(scores: pd.Series) -> str | None:
+        names = [f"{family}_k{k}" for k in (1, 2, 3) if f"{family}_k{k}" in scores]
+        if len(names) < 2:
+            return None
+        values = [scores[n] for n in names]
+        rising = all(b >= a for a, b in zip(values, values[1:]))
+        return f"{_verdict(rising)} (" + ", ".join(f"{v:.3f}" for v in values) + ")"
+
+    return check
+
+
+_CLAIMS = [
+    ("GNNs beat discrete-ORCA", _beats("orca")),
+    ("GNNs beat CNN-only", _beats("cnn_only")),
+    *[(f"TOKF >= GraphSAGE at K={k}", _tokf_at_least_sage(k)) for k in (1, 2, 3)],
+    ("SR rises with K for GraphSAGE (K=1, 2, 3)", _rising_with_k("sage")),
+    ("SR rises with K for TOKF-GraphSAGE (K=1, 2, 3)", _rising_with_k("tokf_sage")),
+]

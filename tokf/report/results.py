@@ -70,8 +70,11 @@ def load_evaluations(eval_dir: str | Path, eval_data: str) -> pd.DataFrame:
 
 
 def summarize_cases(cases: pd.DataFrame, by: list[str]) -> pd.DataFrame:
-    """SPEC §5 per group: success rate; flowtime increase over successful cases (and all)."""
+    """SPEC §5 per group: success rate; flowtime increase over successful cases (and all,
+    failed robots charged T_max); and the fraction of robots on their goal at the end, which
+    still ranks methods where every one fails some robot in every case."""
     cases = cases.copy()
+    cases["on_goal"] = cases["agents_on_goal"] / cases["num_agents"]
     has_reference = cases["flowtime_opt"].fillna(0) > 0
     increase = (cases["flowtime"] - cases["flowtime_opt"]) / cases["flowtime_opt"]
     cases["increase"] = increase.where(has_reference & cases["success"])
@@ -82,6 +85,7 @@ def summarize_cases(cases: pd.DataFrame, by: list[str]) -> pd.DataFrame:
             "success_rate": grouped["success"].mean(),
             "flowtime_increase": grouped["increase"].mean(),
             "flowtime_increase_all": grouped["increase_all"].mean(),
+            "robots_on_goal": grouped["on_goal"].mean(),
             "cases": grouped.size(),
         }
     ).reset_index()
@@ -107,16 +111,42 @@ def decrease_rate(summary: pd.DataFrame, column: str, train_setting) -> pd.DataF
     return rates.loc[method_order(rates.index)]
 
 
+COMPARED = {"success_rate": "SR", "flowtime_increase": "FI", "robots_on_goal": "on goal"}
+
+
 def comparison_table(summary: pd.DataFrame) -> pd.DataFrame:
-    """SR and flowtime increase per method (rows) and number of agents (columns)."""
-    table = summary.pivot(
-        index="method", columns="num_agents", values=["success_rate", "flowtime_increase"]
-    )
+    """SR, flowtime increase and robots on goal per method (rows) and robot count (columns)."""
+    table = summary.pivot(index="method", columns="num_agents", values=list(COMPARED))
     table = table.loc[method_order(table.index)]
-    table.columns = [
-        f"{'SR' if metric == 'success_rate' else 'FI'} {n}" for metric, n in table.columns
+    table.columns = [f"{COMPARED[metric]} {n}" for metric, n in table.columns]
+    order = list(COMPARED.values())
+    return table[
+        sorted(table.columns, key=lambda c: (order.index(c.rsplit(" ", 1)[0]), int(c.split()[-1])))
     ]
-    return table[sorted(table.columns, key=lambda c: (c.split()[0] != "SR", int(c.split()[1])))]
+
+
+def zoo_test_table(zoo_dir: str | Path) -> pd.DataFrame:
+    """The shipped models' metrics on their own test split (from the cards)."""
+    rows = []
+    for card_file in sorted(Path(zoo_dir).glob("*.json")):
+        card = json.loads(card_file.read_text())
+        if "test" not in card:
+            continue
+        rows.append(
+            {
+                "method": card.get("name", card_file.stem),
+                "SR": card["test"]["success_rate"],
+                "FI": card["test"]["flowtime_increase"],
+                "FI all": card["test"]["flowtime_increase_all"],
+                "deadlocks": card["test"]["deadlocks"],
+                "cases": card["test"]["cases"],
+                "best val SR": card["training"].get("best_val_success_rate"),
+            }
+        )
+    if not rows:
+        return pd.DataFrame()
+    table = pd.DataFrame(rows).set_index("method")
+    return table.loc[method_order(table.index)]
 
 
 # ----- training runs -----------------------------------------------------------------------
