@@ -36,7 +36,7 @@ def test_write_npz_is_byte_reproducible(tmp_path):
 
 
 def test_configs_compose_into_valid_specs():
-    for name in ("paper", "cpu", "smoke", "gen_agents", "gen_size"):
+    for name in ("paper", "cpu", "smoke", "gen_agents", "gen_size", "demo"):
         spec = DatasetSpec.from_dict(data_config(name))
         assert spec.name == name
     paper = DatasetSpec.from_dict(data_config("paper"))
@@ -48,7 +48,9 @@ def test_configs_compose_into_valid_specs():
     assert sum(s.num_cases for s in paper.splits) == 30_000
     assert len(paper.shards()) == 60
     gen = DatasetSpec.from_dict(data_config("gen_agents"))
-    assert [s.num_agents for s in gen.splits] == [20, 30, 40, 50, 60]
+    assert [s.num_agents for s in gen.splits] == [10, 20, 30, 40, 50, 60]
+    demo = DatasetSpec.from_dict(data_config("demo"))
+    assert [(s.num_agents, s.num_maps) for s in demo.splits] == [(n, 20) for n in range(10, 70, 10)]
     sizes = DatasetSpec.from_dict(data_config("gen_size"))
     assert [s.height for s in sizes.splits] == [10, 15, 20, 25, 30]
 

@@ -30,8 +30,6 @@ log = logging.getLogger(__name__)
 RESULT_COLUMNS = (
     "case_id",
     "map",
-    "height",
-    "width",
     "num_agents",
     "success",
     "flowtime",
@@ -44,6 +42,8 @@ RESULT_COLUMNS = (
     "deadlock",
     "max_steps",
     "expert_solved",
+    "height",  # the map's size (Table 2 groups by it); SPEC's columns come first
+    "width",
 )
 HORIZON_FACTOR = 3  # T_max = 3 T*
 
