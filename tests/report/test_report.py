@@ -166,3 +166,16 @@ def test_report_of_nothing_lists_what_is_missing(tmp_path):
     readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo", tmp_path / "r")
     text = readme.read_text()
     assert "Figs 5, 6, 9: no evaluation" in text and "Table 1: no TOKF training history" in text
+
+
+def test_ablation_runs_are_tabled_by_what_and_value(tmp_path):
+    for value, best in (("all", 0.25), ("last", 0.31)):
+        folder = tmp_path / f"cpu-ablation-weighted-{value}"
+        folder.mkdir()
+        (folder / "run.json").write_text(
+            json.dumps({"best_val_success_rate": best, "epochs": 7, "train_time_s": 60.0})
+        )
+    (tmp_path / "cpu-tokf_sage-k3").mkdir()  # not an ablation
+    table = results.load_ablations(tmp_path, "cpu").set_index(["ablation", "value"])
+    assert table.loc[("weighted", "last"), "best_val_success_rate"] == 0.31
+    assert len(table) == 2

@@ -302,7 +302,13 @@ def build_report(
     if not ablations.empty:
         sections.append(
             "## Ablations (best validation success rate)\n\n"
-            + _write_table(ablations.set_index(["ablation", "value"]), out_dir, "ablations")
+            + _write_table(
+                ablations.assign(run=ablations["ablation"] + " = " + ablations["value"])
+                .drop(columns=["ablation", "value"])
+                .set_index("run"),
+                out_dir,
+                "ablations",
+            )
             + "\n"
         )
     else:
