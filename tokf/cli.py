@@ -46,6 +46,14 @@ def _user_errors(function):
     return wrapper
 
 
+def _set_threads(threads: int | None) -> None:
+    """Pin torch's intra-op threads (``threads=``); null leaves torch's default."""
+    if threads:
+        import torch
+
+        torch.set_num_threads(int(threads))
+
+
 @hydra.main(config_path=CONFIG_PATH, config_name="generate", version_base="1.3")
 @_user_errors
 def generate(cfg: DictConfig) -> None:
@@ -112,7 +120,6 @@ def solve(cfg: DictConfig) -> None:
 @_user_errors
 def train(cfg: DictConfig) -> None:
     """``tokf-train``: imitation learning of one policy (Lightning, configs by concern)."""
-    import torch
     from hydra.utils import instantiate
     from lightning.pytorch import seed_everything
 
@@ -129,8 +136,7 @@ def train(cfg: DictConfig) -> None:
             "%s: already trained %d epochs; nothing to do", cfg.out_dir, cfg.trainer.max_epochs
         )
         return
-    if cfg.threads:
-        torch.set_num_threads(int(cfg.threads))
+    _set_threads(cfg.threads)
     # Lightning installs console handlers of its own; Hydra's root handler prints once.
     for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
         logging.getLogger(name).handlers.clear()
@@ -155,10 +161,7 @@ def evaluate(cfg: DictConfig) -> None:
     """``tokf-evaluate``: roll a policy out on a split or on .scen files; write the metrics."""
     from tokf.rollout.evaluate import evaluate_policy
 
-    if cfg.threads:
-        import torch
-
-        torch.set_num_threads(int(cfg.threads))
+    _set_threads(cfg.threads)
     summary = evaluate_policy(
         cfg.policy,
         cfg.instances,
@@ -228,10 +231,7 @@ def zoo(cfg: DictConfig) -> None:
     """``tokf-zoo``: finished training runs -> named models with their cards."""
     from tokf.training.zoo import export_zoo
 
-    if cfg.threads:
-        import torch
-
-        torch.set_num_threads(int(cfg.threads))
+    _set_threads(cfg.threads)
     names = None if cfg.names is None else list(cfg.names)
     written = export_zoo(
         cfg.jobs,

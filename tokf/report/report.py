@@ -7,7 +7,6 @@ main job (evaluation only) and a full reproduction (training too) share one comm
 
 from __future__ import annotations
 
-import json
 import logging
 from datetime import UTC, datetime
 from pathlib import Path
@@ -203,8 +202,7 @@ def build_report(
     zoo_test = results.zoo_test_table(zoo_dir)
     if not zoo_test.empty:
         instances = {
-            json.loads(f.read_text()).get("test", {}).get("instances")
-            for f in Path(zoo_dir).glob("*.json")
+            card.get("test", {}).get("instances") for card in results.load_cards(zoo_dir).values()
         } - {None}
         sections.append(
             "## The shipped models on their test split\n\n"

@@ -125,11 +125,15 @@ def comparison_table(summary: pd.DataFrame) -> pd.DataFrame:
     ]
 
 
+def load_cards(zoo_dir: str | Path) -> dict[Path, dict]:
+    """Every model card (``<name>.json``) of a zoo folder, by file, in name order."""
+    return {path: json.loads(path.read_text()) for path in sorted(Path(zoo_dir).glob("*.json"))}
+
+
 def zoo_test_table(zoo_dir: str | Path) -> pd.DataFrame:
     """The shipped models' metrics on their own test split (from the cards)."""
     rows = []
-    for card_file in sorted(Path(zoo_dir).glob("*.json")):
-        card = json.loads(card_file.read_text())
+    for card_file, card in load_cards(zoo_dir).items():
         if "test" not in card:
             continue
         rows.append(
@@ -188,8 +192,7 @@ def load_training(runs_dir: str | Path, zoo_dir: str | Path, experiment: str) ->
             "train_time_s": summary.get("train_time_s"),
             "source": str(run_dir),
         }
-    for card_file in sorted(Path(zoo_dir).glob("*.json")):
-        card = json.loads(card_file.read_text())
+    for card_file, card in load_cards(zoo_dir).items():
         name = card.get("name", card_file.stem)
         if name in found or "history" not in card:
             continue

@@ -20,7 +20,7 @@ from pathlib import Path
 import yaml
 from omegaconf import OmegaConf
 
-from tokf.report.results import run_history
+from tokf.report.results import load_cards, run_history
 from tokf.rollout.evaluate import evaluate_policy
 from tokf.world.grid import atomic_write_text
 
@@ -185,22 +185,21 @@ def write_index(zoo_dir: str | Path) -> Path:
         "| name | test SR | test FI | test cases | epochs | best val SR | train time | command |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for card_file in sorted(zoo_dir.glob("*.json")):
-        card = json.loads(card_file.read_text())
+
+    def number(value, digits=3):
+        return "–" if value is None else f"{value:.{digits}f}"
+
+    cards = list(load_cards(zoo_dir).values())
+    for card in cards:
         test, training = card.get("test", {}), card["training"]
-
-        def number(value, digits=3):
-            return "–" if value is None else f"{value:.{digits}f}"
-
         lines.append(
             f"| `{card['name']}` | {number(test.get('success_rate'))} "
             f"| {number(test.get('flowtime_increase'))} | {test.get('cases', '–')} "
             f"| {training.get('epochs')} | {number(training.get('best_val_success_rate'), 2)} "
             f"| {training.get('train_time_s', 0) / 60:.0f} min | `{card['command']}` |"
         )
-    first = next(iter(sorted(zoo_dir.glob("*.json"))), None)
-    if first is not None:
-        card = json.loads(first.read_text())
+    if cards:
+        card = cards[0]
         lines += ["", f"Trained and tested on: {card['machine']}."]
         if "test" in card:
             lines += [f"Test set: `{card['test']['instances']}`."]
