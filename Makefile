@@ -5,7 +5,7 @@ PYTHON ?= python3
 BIN := $(VENV)/bin
 SHARED ?= ../shared
 
-.PHONY: install demo reproduce test lint bench clean-outputs
+.PHONY: install pogema demo reproduce test lint bench clean-outputs
 
 $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -13,6 +13,13 @@ $(BIN)/.installed: pyproject.toml
 	touch $@
 
 install: $(BIN)/.installed
+
+# POGEMA 1.4.0 in an environment of its own (it pins numpy < 2 and pydantic 1): the POGEMA
+# suites and the world benchmark run it as a subprocess. tokf-evaluate suite=pogema_* also
+# creates it on first use.
+POGEMA_VENV ?= outputs/venv-pogema
+pogema: install
+	$(BIN)/python -m tokf.suites.pogema_suite setup --venv $(POGEMA_VENV)
 
 # The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA and
 # the expert evaluated on it, the comparison table, Figs 5-6 and 9, one animation, the report.
@@ -46,7 +53,7 @@ reproduce: install
 lint: install
 	$(BIN)/ruff check tokf tests
 
-test: lint
+test: lint pogema
 	$(BIN)/python -m pytest
 
 bench: install

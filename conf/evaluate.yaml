@@ -3,12 +3,21 @@
 #       instances=outputs/data/cpu/test out_dir=outputs/eval/tokf_sage_k3
 #   tokf-evaluate policy=orca instances=outputs/data/cpu/test out_dir=outputs/eval/orca
 #   tokf-evaluate policy=expert 'instances=../shared/maps/*.scen' num_agents=20 out_dir=...
-policy: ???           # a checkpoint or policy.pt path, a shipped model's name, orca or expert
-instances: ???        # a dataset split folder, or a glob of .scen files (.map beside them)
+#   tokf-evaluate policy=tokf_sage_k3 execution=sampled_pibt instances=... out_dir=...
+#   tokf-evaluate suite=pogema_random policy=pibt out_dir=outputs/eval/pogema_random/pibt
+#   tokf-evaluate suite=movingai policy=tokf_sage_k3 out_dir=outputs/eval/movingai/tokf_sage_k3
+defaults:
+  - execution: default  # paper | sampled | pibt | sampled_pibt, or execution.shield=... alone
+  - suite: null         # pogema_random | pogema_mazes | pogema_warehouse | movingai
+  - _self_
+
+policy: ???           # a checkpoint or policy.pt path, a shipped model's name, pibt, orca or expert
+instances: null       # a dataset split folder, or a glob of .scen files (.map beside them); not with suite=
 num_agents: null      # required with .scen files
 out_dir: ???
+protocol: tokf        # tokf (SPEC §5: strict success, 3 T*) | li (latched success, rate x (T* + 1))
 batch_size: 64        # cases rolled out together (one forward pass per step for all)
-seed: 0               # shielding's tie-breaks
+seed: 0               # shielding's and sampling's tie-breaks
 device: cpu
 sampling: null        # SAGE kinds: full | sample neighbours at evaluation (null: as trained)
 progress: true
@@ -17,6 +26,10 @@ zoo: null             # a folder of <name>.pt looked up before the shipped tokf/
 expert:               # for .scen files: the reference T* and FT*
   solver: cbs
   time_limit: 30
+shared_dir: ../shared # the public data beside the checkout (POGEMA suites, MovingAI maps)
+scen: null            # suite=movingai: a glob of .scen files (default: the suite's)
+map: null             # suite=movingai: a .map replacing the one each scenario names
+pogema_venv: outputs/venv-pogema  # POGEMA 1.4.0's own environment, created on first use
 
 hydra:
   job:

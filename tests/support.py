@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -27,3 +28,18 @@ def run(command: str, *overrides: str, cwd: Path = REPO) -> subprocess.Completed
     env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
     return subprocess.run([str(BIN / command), *overrides], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=600)
+
+
+def random_cases(batch=3, num_agents=8, size=10, seed=0):
+    """``batch`` random maps (density 0.1) with an instance each: obstacles, starts, goals."""
+    from tokf.world import GridMap, sample_instance
+
+    rng = np.random.default_rng(seed)
+    obstacles, starts, goals = [], [], []
+    for _ in range(batch):
+        grid = GridMap.random(size, size, 0.1, rng)
+        instance = sample_instance(grid, num_agents, rng)
+        obstacles.append(grid.obstacles)
+        starts.append(instance.starts)
+        goals.append(instance.goals)
+    return np.stack(obstacles), np.stack(starts), np.stack(goals)

@@ -100,3 +100,50 @@ def test_animate_and_report_errors_are_one_clear_line(tmp_path):
     typo = run("tokf-report", "agent_data=demo", f"out_dir={tmp_path / 'report'}")
     assert typo.returncode != 0 and "agent_data" in typo.stderr
     assert not (tmp_path / "report").exists()
+
+
+def test_generate_into_a_file_is_one_clear_line_and_keeps_the_file(tmp_path):
+    target = tmp_path / "notes.txt"
+    target.write_text("keep me\n")
+    for out_dir in (target, target / "inner"):
+        result = run("tokf-generate", "data=smoke", f"out_dir={out_dir}", "progress=false")
+        assert result.returncode == 2
+        assert "is a file, not a folder" in result.stderr and "Traceback" not in result.stderr
+    assert target.read_text() == "keep me\n"
+
+
+def test_evaluate_with_li_protocol_and_an_execution(tmp_path, smoke_dataset):
+    out = tmp_path / "li"
+    result = run(
+        "tokf-evaluate",
+        "policy=tokf_sage_k1",
+        f"instances={smoke_dataset}/test",
+        "protocol=li",
+        "execution=sampled_pibt",
+        f"out_dir={out}",
+        "progress=false",
+    )
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["protocol"] == "li"
+    assert summary["execution"] == {
+        "action_selection": "sample", "shield": "pibt", "temperature": 1.0, "seed": 0
+    }
+    assert summary["success_rate"] == summary["success_rate_latched"]
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[:10] == ["case_id", "map", "num_agents", "success", "flowtime",
+                           "flowtime_opt", "makespan", "makespan_opt", "shielded_moves",
+                           "runtime_s"]
+    assert {"success_latched", "protocol", "action_selection", "shield"} <= set(header)
+    # Li's horizon: 10 robots -> 2 (T* + 1)
+    import csv
+
+    for row in csv.DictReader((out / "results.csv").open()):
+        assert int(row["max_steps"]) == 2 * (int(row["makespan_opt"]) + 1)
+
+
+def test_evaluate_rejects_a_bad_protocol_or_execution(tmp_path, smoke_dataset):
+    for override, message in (("protocol=lee", "protocol"), ("execution.shield=magic", "shield")):
+        result = run("tokf-evaluate", "policy=pibt", f"instances={smoke_dataset}/test",
+                     override, f"out_dir={tmp_path}", "progress=false")
+        assert result.returncode == 2 and message in result.stderr, result.stderr

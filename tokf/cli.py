@@ -27,6 +27,7 @@ def _user_errors(function):
         from tokf.data.generate import DatasetMismatchError
         from tokf.data.spec import DatasetSpecError
         from tokf.expert import SolverError
+        from tokf.suites.pogema_suite import PogemaError
         from tokf.world import InvalidInstanceError, MapFormatError
 
         try:
@@ -38,6 +39,7 @@ def _user_errors(function):
             SolverError,
             DatasetSpecError,
             DatasetMismatchError,
+            PogemaError,
             ValueError,
         ) as error:
             log.error("%s: %s", type(error).__name__, error)
@@ -158,10 +160,43 @@ def train(cfg: DictConfig) -> None:
 @hydra.main(config_path=CONFIG_PATH, config_name="evaluate", version_base="1.3")
 @_user_errors
 def evaluate(cfg: DictConfig) -> None:
-    """``tokf-evaluate``: roll a policy out on a split or on .scen files; write the metrics."""
-    from tokf.rollout.evaluate import evaluate_policy
+    """``tokf-evaluate``: roll a policy out on a split, on .scen files or on a suite."""
+    from tokf.rollout.evaluate import evaluate_policy, open_policy
 
     _set_threads(cfg.threads)
+    execution = OmegaConf.to_container(cfg.execution, resolve=True)
+    if cfg.get("suite"):
+        from tokf.suites import evaluate_suite
+
+        if cfg.instances:
+            raise ValueError("give instances= or suite=, not both")
+        suite = OmegaConf.to_container(cfg.suite, resolve=True)
+        for key in ("scen", "map"):  # suite=movingai scen=... map=...
+            if cfg.get(key):
+                suite[key] = cfg[key]
+        name, loaded = open_policy(
+            cfg.policy, cfg.device, cfg.sampling, cfg.zoo, execution, cfg.seed
+        )
+        summary = evaluate_suite(
+            name,
+            loaded,
+            suite,
+            cfg.out_dir,
+            seed=cfg.seed,
+            progress=cfg.progress,
+            batch_size=cfg.batch_size,
+            device=cfg.device,
+            venv=cfg.pogema_venv,
+        )
+        log.info(
+            "%s on suite %s: success rate %.3f over %d cases -> %s",
+            cfg.policy,
+            suite.get("name"),
+            summary["success_rate"],
+            summary["cases"],
+            cfg.out_dir,
+        )
+        return
     summary = evaluate_policy(
         cfg.policy,
         cfg.instances,
@@ -175,6 +210,8 @@ def evaluate(cfg: DictConfig) -> None:
         progress=cfg.progress,
         eval_sampling=cfg.sampling,
         zoo_dir=cfg.zoo,
+        execution=execution,
+        protocol=cfg.protocol,
     )
     flowtime = summary["flowtime_increase"]
     log.info(

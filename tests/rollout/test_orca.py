@@ -7,14 +7,14 @@ import math
 
 import numpy as np
 import pytest
-from support import run
+from support import random_cases, run
 
 import tokf
-from tokf.rollout.orca import OrcaPolicy, distance_fields, orca_lines, solve_velocities
+from tokf.rollout.orca import OrcaPolicy, orca_lines, solve_velocities
 from tokf.rollout.policy import load_policy
 from tokf.rollout.rollout import rollout
-from tokf.world import ACTIONS, IDLE, GridMap, check_paths, sample_instance
-from tokf.world.grid import distance_field
+from tokf.world import ACTIONS, IDLE, GridMap, check_paths
+from tokf.world.grid import distance_field, distance_fields
 
 
 def line(normal, offset):
@@ -216,18 +216,6 @@ def test_single_agent_follows_its_shortest_path():
     assert outcome[0].flowtime == distance[tuple(start)] == 6  # Manhattan: 4
     path = outcome[0].paths[0]
     assert [distance[tuple(c)] for c in path] == list(range(6, -1, -1))
-
-
-def random_cases(batch=3, num_agents=8, size=10, seed=0):
-    rng = np.random.default_rng(seed)
-    obstacles, starts, goals = [], [], []
-    for _ in range(batch):
-        grid = GridMap.random(size, size, 0.1, rng)
-        instance = sample_instance(grid, num_agents, rng)
-        obstacles.append(grid.obstacles)
-        starts.append(instance.starts)
-        goals.append(instance.goals)
-    return np.stack(obstacles), np.stack(starts), np.stack(goals)
 
 
 def test_rollouts_are_deterministic_for_a_seed_and_obey_the_rules():

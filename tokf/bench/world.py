@@ -31,16 +31,16 @@ import io
 import json
 import logging
 import pstats
-import shutil
 import statistics
 import subprocess
-import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from tokf.suites.pogema_suite import DEFAULT_VENV as DEFAULT_POGEMA_VENV
+from tokf.suites.pogema_suite import POGEMA_VERSION, setup_pogema
 from tokf.world.grid import GridMap
 from tokf.world.instance import sample_instance
 from tokf.world.observe import communication_graph, field_of_view
@@ -49,8 +49,6 @@ from tokf.world.step import shield
 log = logging.getLogger(__name__)
 
 REPO = Path(__file__).resolve().parents[2]
-DEFAULT_POGEMA_VENV = REPO / "outputs" / "venv-pogema"
-POGEMA_VERSION = "1.4.0"
 POGEMA_SCRIPT = Path(__file__).with_name("pogema_world.py")
 SETTINGS = (("(a)", 10, 20), ("(b)", 64, 32))  # label, agents, map side
 DENSITY = 0.1
@@ -154,21 +152,6 @@ def profile_tokf(agents: int, size: int, batch: int, steps: int, seed: int, top:
     out = io.StringIO()
     pstats.Stats(profiler, stream=out).sort_stats("tottime").print_stats(top)
     return out.getvalue()
-
-
-def setup_pogema(venv: Path = DEFAULT_POGEMA_VENV, version: str = POGEMA_VERSION) -> Path:
-    """Create ``venv`` with ``python3 -m venv`` and install ``pogema==version``; its python."""
-    venv = Path(venv)
-    python = venv / "bin" / "python"
-    if not python.is_file():
-        base = shutil.which("python3") or sys.executable
-        log.info("creating %s with %s -m venv", venv, base)
-        subprocess.run([base, "-m", "venv", str(venv)], check=True)
-    log.info("installing pogema==%s into %s", version, venv)
-    subprocess.run(
-        [str(python), "-m", "pip", "install", "--quiet", f"pogema=={version}"], check=True
-    )
-    return python
 
 
 def time_pogema(

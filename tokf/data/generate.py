@@ -219,6 +219,11 @@ def generate_dataset(
                 )
         all_shards = [all_shards[index] for index in sorted(set(shards))]
     out_dir = Path(out_dir)
+    for path in (out_dir, *out_dir.parents):
+        if path.exists() and not path.is_dir():
+            raise DatasetMismatchError(
+                f"out_dir {out_dir}: {path} is a file, not a folder; nothing was changed"
+            )
     _check_existing(out_dir, spec)
     out_dir.mkdir(parents=True, exist_ok=True)
     if not (out_dir / MANIFEST).exists():

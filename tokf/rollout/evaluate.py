@@ -44,8 +44,24 @@ RESULT_COLUMNS = (
     "expert_solved",
     "height",  # the map's size (Table 2 groups by it); SPEC's columns come first
     "width",
+    "success_latched",  # Li et al.'s success: every agent has stood on its goal at some step
+    "flowtime_latched",  # sum of first arrival times (never arrived: max_steps)
+    "protocol",
+    "action_selection",  # the execution that ran (blank for ORCA and the expert)
+    "shield",
 )
 HORIZON_FACTOR = 3  # T_max = 3 T*
+PROTOCOLS = ("tokf", "li")
+
+
+def horizon(makespan: int, num_agents: int, protocol: str = "tokf") -> int:
+    """The step limit of a case: ``3 T*`` (SPEC §5), or Li et al.'s ``rate x (T* + 1)`` with
+    rate 2 below 20 robots and 3 from 20 on (``protocol="li"``)."""
+    if protocol == "tokf":
+        return HORIZON_FACTOR * max(makespan, 1)
+    if protocol == "li":
+        return (2 if num_agents < 20 else 3) * (makespan + 1)
+    raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
 
 
 @dataclass
@@ -68,7 +84,9 @@ class EvalCase:
         return len(self.starts)
 
 
-def cases_from_split(split_dir: str | Path, num_agents: int | None = None) -> list[EvalCase]:
+def cases_from_split(
+    split_dir: str | Path, num_agents: int | None = None, protocol: str = "tokf"
+) -> list[EvalCase]:
     """Every case of a dataset split folder (``outputs/data/NAME/SPLIT``)."""
     split_dir = Path(split_dir)
     cases = load_split(split_dir.parent, split_dir.name)
@@ -76,10 +94,10 @@ def cases_from_split(split_dir: str | Path, num_agents: int | None = None) -> li
         raise ValueError(
             f"{split_dir}: its cases have {cases.num_agents} agents, not num_agents={num_agents}"
         )
-    return eval_cases(cases)
+    return eval_cases(cases, protocol)
 
 
-def eval_cases(cases: CaseSet) -> list[EvalCase]:
+def eval_cases(cases: CaseSet, protocol: str = "tokf") -> list[EvalCase]:
     """A dataset's cases with their expert plans as the reference."""
     return [
         EvalCase(
@@ -91,7 +109,7 @@ def eval_cases(cases: CaseSet) -> list[EvalCase]:
             goals=cases.goals[case],
             makespan_opt=int(cases.makespan[case]),
             flowtime_opt=int(cases.sum_of_costs[case]),
-            max_steps=HORIZON_FACTOR * int(cases.makespan[case]),
+            max_steps=horizon(int(cases.makespan[case]), cases.num_agents, protocol),
             expert_plan=cases.joint_path(case),
         )
         for case in range(len(cases))
@@ -104,12 +122,17 @@ def cases_from_scen(
     solver: str = "cbs",
     time_limit: float = 30.0,
     progress: bool = True,
+    protocol: str = "tokf",
+    map_file: str | None = None,
+    fallback: str | None = None,
 ) -> list[EvalCase]:
     """Every ``.scen`` matching a glob; the expert solves each (time-limited) for T* and FT*.
 
     An instance the expert cannot solve keeps ``makespan_opt = None``: it counts for success
-    rate, is left out of flowtime increase, and its horizon is 3x the largest shortest-path
-    distance (the makespan's lower bound).
+    rate, is left out of flowtime increase, and its horizon is the protocol's with the largest
+    shortest-path distance (the makespan's lower bound) for T*. ``map_file`` replaces the map
+    each scenario names (by default the ``.map`` beside it); ``fallback`` (e.g. ``ecbs``) is
+    tried where ``solver`` gives up.
     """
     from tokf.expert import SolverError, solve
     from tokf.world import pad_paths
@@ -119,15 +142,20 @@ def cases_from_scen(
         raise FileNotFoundError(f"no .scen file matches {pattern!r}")
     result = []
     for path in tqdm(paths, desc="expert", disable=not progress):
-        instance = read_scen(path, num_agents)
-        try:
-            solution = solve(instance, solver, time_limit=time_limit)
+        instance = read_scen(path, num_agents, map_path=map_file)
+        makespan = flowtime = plan = None
+        for name in (solver, fallback) if fallback else (solver,):
+            try:
+                solution = solve(instance, name, time_limit=time_limit)
+            except SolverError as error:
+                log.warning(
+                    "%s with %d agents: %s did not solve it (%s)", path, num_agents, name, error
+                )
+                continue
             makespan, flowtime = solution.makespan, solution.sum_of_costs
             plan = pad_paths(solution.paths)
-        except SolverError as error:
-            log.warning("%s: expert did not solve it (%s)", path, error)
-            makespan = flowtime = plan = None
-        horizon = makespan if makespan is not None else int(instance.lower_bounds().max())
+            break
+        reference = makespan if makespan is not None else int(instance.lower_bounds().max())
         result.append(
             EvalCase(
                 case_id=f"{Path(path).stem}-{num_agents}",
@@ -138,7 +166,7 @@ def cases_from_scen(
                 goals=instance.goals,
                 makespan_opt=makespan,
                 flowtime_opt=flowtime,
-                max_steps=HORIZON_FACTOR * max(horizon, 1),
+                max_steps=horizon(reference, num_agents, protocol),
                 expert_plan=plan,
             )
         )
@@ -151,24 +179,25 @@ def load_cases(
     solver: str = "cbs",
     time_limit: float = 30.0,
     progress: bool = True,
+    protocol: str = "tokf",
 ) -> list[EvalCase]:
     """A split folder, or a glob of ``.scen`` files (then ``num_agents`` is required and the
     expert's ``solver`` / ``time_limit`` give the references)."""
+    horizon(1, 1, protocol)  # an unknown protocol fails before any work
     if instances.endswith(".scen") or any(ch in instances for ch in "*?["):
         if num_agents is None:
             raise ValueError("num_agents is required with .scen instances")
-        return cases_from_scen(instances, num_agents, solver, time_limit, progress)
-    return cases_from_split(instances, num_agents)
+        return cases_from_scen(
+            instances, num_agents, solver, time_limit, progress, protocol=protocol
+        )
+    return cases_from_split(instances, num_agents, protocol)
 
 
 def expert_for(cases: list[EvalCase]) -> ExpertPolicy:
     """The expert policy, primed with the reference plans so it replays exactly those."""
+    # Unsolved cases are known too (None): the expert already gave up on them, its agents idle.
     return ExpertPolicy(
-        known_plans={
-            plan_key(c.obstacles, c.starts, c.goals): c.expert_plan
-            for c in cases
-            if c.expert_plan is not None
-        }
+        known_plans={plan_key(c.obstacles, c.starts, c.goals): c.expert_plan for c in cases}
     )
 
 
@@ -179,8 +208,10 @@ def run_cases(
     seed: int = 0,
     progress: bool = True,
     desc: str = "rollout",
+    latched: bool = False,
 ) -> list[CaseOutcome]:
-    """Roll out every case, batching cases of equal agent count and map size."""
+    """Roll out every case, batching cases of equal agent count and map size; ``latched``:
+    Li et al.'s success (see :func:`tokf.rollout.rollout.rollout`)."""
     groups: dict[tuple, list[int]] = defaultdict(list)
     for index, case in enumerate(cases):
         groups[(case.num_agents, case.obstacles.shape)].append(index)
@@ -196,6 +227,7 @@ def run_cases(
                 np.stack([cases[i].goals for i in chunk]),
                 np.array([cases[i].max_steps for i in chunk]),
                 seed=seed + first,
+                latched=latched,
             )
             for i, outcome in zip(chunk, results):
                 outcomes[i] = outcome
@@ -204,7 +236,10 @@ def run_cases(
     return outcomes  # type: ignore[return-value]
 
 
-def result_rows(cases: list[EvalCase], outcomes: list[CaseOutcome]) -> list[dict]:
+def result_rows(
+    cases: list[EvalCase], outcomes: list[CaseOutcome], constants: dict | None = None
+) -> list[dict]:
+    """A ``results.csv`` row per case; ``constants`` (protocol, execution) repeat on each."""
     rows = []
     for case, outcome in zip(cases, outcomes):
         rows.append(
@@ -225,28 +260,43 @@ def result_rows(cases: list[EvalCase], outcomes: list[CaseOutcome]) -> list[dict
                 "deadlock": outcome.deadlock,
                 "max_steps": case.max_steps,
                 "expert_solved": case.makespan_opt is not None,
+                "success_latched": outcome.success_latched,
+                "flowtime_latched": outcome.flowtime_latched,
+                **(constants or {}),
             }
         )
     return rows
 
 
-def summarize(rows: list[dict]) -> dict:
-    """Success rate and flowtime increase (SPEC §5), overall and per agent count."""
+def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
+    """Success rate and flowtime increase (SPEC §5), overall and per agent count.
+
+    Under ``protocol="li"`` they are Li et al.'s: latched success, first-arrival flowtime.
+    Both success rates are given either way (``success_rate_strict``, ``success_rate_latched``).
+    """
+    success = "success_latched" if protocol == "li" else "success"
+    flowtime = "flowtime_latched" if protocol == "li" else "flowtime"
 
     def summary_of(subset: list[dict]) -> dict:
         with_reference = [r for r in subset if r["flowtime_opt"]]
-        successful = [r for r in with_reference if r["success"]]
-        increase = [(r["flowtime"] - r["flowtime_opt"]) / r["flowtime_opt"] for r in successful]
+        successful = [r for r in with_reference if r[success]]
+        increase = [(r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"] for r in successful]
         increase_all = [
-            (r["flowtime"] - r["flowtime_opt"]) / r["flowtime_opt"] for r in with_reference
+            (r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"] for r in with_reference
         ]
-        failed = [r for r in subset if not r["success"]]
+        failed = [r for r in subset if not r[success]]
         return {
-            "success_rate": float(np.mean([r["success"] for r in subset])) if subset else 0.0,
+            "success_rate": float(np.mean([r[success] for r in subset])) if subset else 0.0,
+            "success_rate_strict": float(np.mean([r["success"] for r in subset]))
+            if subset
+            else 0.0,
+            "success_rate_latched": float(np.mean([r["success_latched"] for r in subset]))
+            if subset
+            else 0.0,
             "flowtime_increase": float(np.mean(increase)) if increase else None,
             "flowtime_increase_all": float(np.mean(increase_all)) if increase_all else None,
             "cases": len(subset),
-            "successes": int(sum(r["success"] for r in subset)),
+            "successes": int(sum(r[success] for r in subset)),
             "deadlocks": int(sum(r["deadlock"] for r in failed)),
             "agents_on_goal_in_failures": (
                 float(np.mean([r["agents_on_goal"] / r["num_agents"] for r in failed]))
@@ -264,6 +314,7 @@ def summarize(rows: list[dict]) -> dict:
         summary["by_num_agents"] = {
             str(n): summary_of([r for r in rows if r["num_agents"] == n]) for n in agent_counts
         }
+    summary["protocol"] = protocol
     return summary
 
 
@@ -272,17 +323,29 @@ def write_outputs(
     cases: list[EvalCase],
     outcomes: list[CaseOutcome],
     extra_summary: dict | None = None,
+    constants: dict | None = None,
+    extra_columns: list[dict] | None = None,
+    protocol: str = "tokf",
 ) -> dict:
-    """Check every rollout against the rules, then write the three files atomically."""
+    """Check every rollout against the rules, then write the three files atomically.
+
+    ``constants`` go in every row of ``results.csv`` (protocol, execution); ``extra_columns``
+    (one dict per case, e.g. a suite's own metrics) are appended after SPEC's columns.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     for case, outcome in zip(cases, outcomes):
         problems = check_paths(case.obstacles, case.starts, None, outcome.paths)
         if problems:  # shielding guarantees validity; anything else is a bug to stop on
             raise RuntimeError(f"{case.case_id}: rollout breaks the rules: {problems[:3]}")
-    rows = result_rows(cases, outcomes)
+    rows = result_rows(cases, outcomes, {"protocol": protocol, **(constants or {})})
+    columns = list(RESULT_COLUMNS)
+    if extra_columns:
+        for row, extra in zip(rows, extra_columns):
+            row.update(extra)
+        columns += [key for key in extra_columns[0] if key not in columns]
     table = io.StringIO()
-    writer = csv.DictWriter(table, fieldnames=RESULT_COLUMNS, lineterminator="\n")
+    writer = csv.DictWriter(table, fieldnames=columns, lineterminator="\n", restval="")
     writer.writeheader()
     writer.writerows(rows)
     lines = []
@@ -299,7 +362,7 @@ def write_outputs(
                 }
             )
         )
-    summary = {**summarize(rows), **(extra_summary or {})}
+    summary = {**summarize(rows, protocol), **(extra_summary or {})}
     summary_text = json.dumps(summary, indent=2) + "\n"  # before any write: all or nothing
     atomic_write_text(out_dir / "results.csv", table.getvalue())
     atomic_write_text(out_dir / "rollouts.jsonl", "\n".join(lines) + "\n")
@@ -307,9 +370,52 @@ def write_outputs(
     return summary
 
 
+def execution_columns(policy) -> dict:
+    """The execution a policy ran with, as ``results.csv`` columns (blank where it has none)."""
+    execution = getattr(policy, "execution", None)
+    if execution is None:
+        return {"action_selection": "", "shield": ""}
+    return {"action_selection": execution.action_selection, "shield": execution.shield}
+
+
+def method_label(policy: str, runner) -> str:
+    """A policy's name with the execution it ran, e.g. ``tokf_sage_k3 (sample, pibt)``."""
+    name = Path(str(policy)).stem
+    execution = getattr(runner, "execution", None)
+    if execution is None:
+        return name
+    return f"{name} ({execution.action_selection}, {execution.shield})"
+
+
+def open_policy(
+    policy: str,
+    device: str = "cpu",
+    eval_sampling: str | None = None,
+    zoo_dir: str | Path | None = None,
+    execution: dict | None = None,
+    seed: int = 0,
+):
+    """``(name, policy)``: a policy by name or path (``zoo_dir`` first), with its execution
+    overridden by the non-null entries of ``execution``; ``None`` for the expert, whose plans
+    the evaluation primes with the cases' references."""
+    from tokf.rollout.policy import load_policy
+
+    if zoo_dir is not None and (Path(zoo_dir) / f"{policy}.pt").is_file():
+        policy = str(Path(zoo_dir) / f"{policy}.pt")
+    if policy == "expert":
+        return policy, None
+    overrides = {k: v for k, v in (execution or {}).items() if v is not None}
+    unknown = set(overrides) - {"action_selection", "shield", "temperature"}
+    if unknown:
+        raise ValueError(f"unknown execution keys {sorted(unknown)}")
+    if policy not in ("orca",):
+        overrides["seed"] = seed  # sampling and PIBT's tie-breaks follow the evaluation's seed
+    return policy, load_policy(policy, device=device, eval_sampling=eval_sampling, **overrides)
+
+
 def evaluate_policy(
     policy: str,
-    instances: str,
+    instances: str | None,
     out_dir: str | Path,
     num_agents: int | None = None,
     batch_size: int = 64,
@@ -320,30 +426,36 @@ def evaluate_policy(
     progress: bool = True,
     eval_sampling: str | None = None,
     zoo_dir: str | Path | None = None,
+    execution: dict | None = None,
+    protocol: str = "tokf",
 ) -> dict:
     """``tokf-evaluate``: load the policy and the cases, roll out, check, write.
 
     ``zoo_dir``: a folder of ``<name>.pt`` policies (e.g. ``tokf-zoo`` output of a fresh
-    reproduction) where a plain name is looked up before the shipped zoo.
+    reproduction) where a plain name is looked up before the shipped zoo. ``execution``:
+    ``action_selection`` / ``shield`` / ``temperature`` overrides (null: the policy file's).
+    ``protocol``: ``tokf`` (SPEC §5) or ``li`` (latched success, Li's horizon).
     """
-    from tokf.rollout.policy import load_policy
-
-    if zoo_dir is not None and (Path(zoo_dir) / f"{policy}.pt").is_file():
-        policy = str(Path(zoo_dir) / f"{policy}.pt")
+    if not instances:
+        raise ValueError("instances= is required (a split folder or a .scen glob), or suite=")
     # Load the policy first: a bad name or checkpoint fails before any expert work.
-    loaded = (
-        None
-        if policy == "expert"
-        else load_policy(policy, device=device, eval_sampling=eval_sampling)
-    )
-    cases = load_cases(instances, num_agents, expert_solver, expert_time_limit, progress)
+    policy, loaded = open_policy(policy, device, eval_sampling, zoo_dir, execution, seed)
+    cases = load_cases(instances, num_agents, expert_solver, expert_time_limit, progress, protocol)
     runner = expert_for(cases) if loaded is None else loaded
     # name the bar: a sweep runs many evaluations side by side
     desc = f"{Path(str(policy)).stem} on {Path(instances).name}"
-    outcomes = run_cases(runner, cases, batch_size, seed, progress, desc)
+    outcomes = run_cases(runner, cases, batch_size, seed, progress, desc, latched=protocol == "li")
+    columns = execution_columns(loaded)
     return write_outputs(
         out_dir,
         cases,
         outcomes,
-        {"policy": str(policy), "instances": str(instances), "eval_sampling": eval_sampling},
+        {
+            "policy": str(policy),
+            "instances": str(instances),
+            "eval_sampling": eval_sampling,
+            "execution": getattr(loaded, "execution", None) and loaded.execution.to_dict(),
+        },
+        constants=columns,
+        protocol=protocol,
     )

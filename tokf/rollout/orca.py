@@ -51,46 +51,15 @@ batched.
 
 from __future__ import annotations
 
-import hashlib
 from itertools import combinations
 
 import numpy as np
 
-from tokf.rollout.policy import _BatchAxis
-from tokf.world.grid import ACTIONS, IDLE
+from tokf.rollout.base import BatchAxisPolicy, case_key
+from tokf.world.grid import ACTIONS, IDLE, distance_fields
 
 EPSILON = 1e-9  # slack of the feasibility tests: candidates come from 2x2/3x3 solves
 _FAR = np.iinfo(np.int32).max  # BFS distance of blocked / unreachable / off-map cells
-
-
-def distance_fields(obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
-    """``B x N x H x W`` BFS distances to each agent's goal (``-1``: blocked or unreachable).
-
-    The same numbers as :func:`tokf.world.grid.distance_field`, for all agents of all cases at
-    once: one breadth-first wave per distance level, as array shifts, instead of ``B N``
-    Python searches.
-    """
-    obstacles = np.asarray(obstacles, dtype=bool)
-    batch, num_agents = goals.shape[:2]
-    free = ~obstacles[:, None]
-    dist = np.full((batch, num_agents, *obstacles.shape[1:]), -1, dtype=np.int64)
-    case, agent = np.meshgrid(np.arange(batch), np.arange(num_agents), indexing="ij")
-    frontier = np.zeros(dist.shape, dtype=bool)
-    frontier[case, agent, goals[..., 0], goals[..., 1]] = True
-    frontier &= free
-    reached = frontier.copy()
-    level = 0
-    while frontier.any():
-        dist[frontier] = level
-        level += 1
-        wave = np.zeros_like(frontier)
-        wave[..., 1:, :] |= frontier[..., :-1, :]
-        wave[..., :-1, :] |= frontier[..., 1:, :]
-        wave[..., :, 1:] |= frontier[..., :, :-1]
-        wave[..., :, :-1] |= frontier[..., :, 1:]
-        frontier = wave & free & ~reached
-        reached |= frontier
-    return dist
 
 
 def orca_lines(
@@ -307,7 +276,7 @@ def solve_velocities(
     return velocity
 
 
-class OrcaPolicy(_BatchAxis):
+class OrcaPolicy(BatchAxisPolicy):
     """Discrete ORCA, decentralized: each agent plans from its goal and its neighbours' state.
 
     ``radius``: disc radius in cells (two agents in adjacent cells keep ``1 - 2 radius`` of
@@ -361,17 +330,11 @@ class OrcaPolicy(_BatchAxis):
         closer = np.take_along_axis(around, best[None], 0)[0] < here
         self._next_action = np.where(closer & (here > 0) & (here < _FAR), best, IDLE)
         self._rngs = [
-            np.random.default_rng([self.seed, *self._case_key(self.obstacles[case], goals[case])])
+            np.random.default_rng([self.seed, *case_key(self.obstacles[case], goals[case])])
             for case in range(batch)
         ]
         self._velocity = np.zeros((batch, num_agents, 2))
         self._previous: np.ndarray | None = None
-
-    @staticmethod
-    def _case_key(obstacles: np.ndarray, goals: np.ndarray) -> list[int]:
-        digest = hashlib.blake2b(np.ascontiguousarray(obstacles).tobytes(), digest_size=16)
-        digest.update(np.ascontiguousarray(goals, dtype=np.int64).tobytes())
-        return list(np.frombuffer(digest.digest(), dtype=np.uint32).tolist())
 
     def preferred_velocities(self, positions: np.ndarray) -> np.ndarray:
         """``B x N x 2``: towards the next cell of each agent's shortest path, perturbed."""

@@ -13,44 +13,24 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from tokf.rollout.base import BatchAxisPolicy
+from tokf.rollout.execution import Execution, ScoredPolicy
 from tokf.world import IDLE, GridMap, Instance, communication_graph, field_of_view
 from tokf.world.grid import actions_between
-from tokf.world.step import _batched
 
 if TYPE_CHECKING:
     from tokf.rollout.orca import OrcaPolicy
+    from tokf.rollout.pibt import PibtPolicy
 
 POLICY_FORMAT = "tokf-policy/1"
 ZOO = Path(__file__).resolve().parent.parent / "zoo"
 
 
-class _BatchAxis:
-    """Accept one case or a batch in ``reset``/``act``; subclasses work on batches only."""
+class LearnedPolicy(ScoredPolicy):
+    """A trained :class:`tokf.models.Policy`; its logits become moves by ``execution``
+    (:class:`tokf.rollout.execution.Execution`: argmax or sampled, naive or PIBT shield).
 
-    _single = False
-
-    def reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        goals = np.asarray(goals, dtype=np.int64)
-        self._single = goals.ndim == 2
-        goals = goals[None] if self._single else goals
-        self._reset(_batched(obstacles, goals.shape[0]), goals)
-
-    def act(self, positions: np.ndarray) -> np.ndarray:
-        positions = np.asarray(positions, dtype=np.int64)
-        actions = self._act(positions[None] if self._single else positions)
-        return actions[0] if self._single else actions
-
-    def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        raise NotImplementedError
-
-    def _act(self, positions: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-
-class LearnedPolicy(_BatchAxis):
-    """A trained :class:`tokf.models.Policy` acting greedily (argmax) for every agent.
-
-    Each agent's action depends only on its own field of view and the messages of agents
+    Each agent's logits depend only on its own field of view and the messages of agents
     within ``comm_radius``: the graph is rebuilt from the positions at every step.
     """
 
@@ -61,18 +41,20 @@ class LearnedPolicy(_BatchAxis):
         comm_radius: float = 7.0,
         device: str | torch.device = "cpu",
         name: str = "",
+        execution: Execution | None = None,
     ) -> None:
         self.model = model.to(device).eval()
+        self.execution = execution or Execution()
         self.obs_radius = obs_radius
         self.comm_radius = comm_radius
         self.device = torch.device(device)
         self.name = name
 
-    def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        self.obstacles, self.goals = obstacles, goals
+    def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        pass  # the observation is built from the map, goals and positions at every step
 
     @torch.inference_mode()
-    def _act(self, positions: np.ndarray) -> np.ndarray:
+    def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]
         observations = field_of_view(self.obstacles, positions, self.goals, self.obs_radius)
         graph = communication_graph(positions, self.goals, self.comm_radius)
@@ -83,10 +65,10 @@ class LearnedPolicy(_BatchAxis):
             torch.from_numpy(graph.edge_index).to(self.device),
             torch.from_numpy(graph.towards).to(self.device),
         )
-        return logits.argmax(-1).cpu().numpy().reshape(batch, num_agents)
+        return logits.float().cpu().numpy().reshape(batch, num_agents, -1)
 
 
-class ExpertPolicy(_BatchAxis):
+class ExpertPolicy(BatchAxisPolicy):
     """The expert as a policy: plans each case with CBS at its first step, then replays it.
 
     ``known_plans`` maps :func:`plan_key` to a ``T x N x 2`` joint plan already solved (a
@@ -174,22 +156,44 @@ def read_policy_payload(path: str | Path) -> dict:
 
 
 def load_policy(
-    name_or_path: str | Path, device: str = "cpu", eval_sampling: str | None = None
-) -> LearnedPolicy | ExpertPolicy | OrcaPolicy:
+    name_or_path: str | Path,
+    device: str = "cpu",
+    eval_sampling: str | None = None,
+    action_selection: str | None = None,
+    shield: str | None = None,
+    temperature: float | None = None,
+    seed: int | None = None,
+) -> LearnedPolicy | ExpertPolicy | OrcaPolicy | PibtPolicy:
     """A ready policy: ``"expert"``, ``"orca"`` (discrete ORCA with its defaults, see
-    :mod:`tokf.rollout.orca`), a shipped model's name (``tokf/zoo``), or a file path.
+    :mod:`tokf.rollout.orca`), ``"pibt"`` (the greedy PIBT baseline, :mod:`tokf.rollout.pibt`),
+    a shipped model's name (``tokf/zoo``), or a file path.
 
     The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
-    ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a SAGE-family policy picks
-    neighbours at evaluation; ``device`` and ``eval_sampling`` do not apply to ``"orca"``.
+    ``action_selection`` (``argmax``/``sample``), ``shield`` (``naive``/``pibt``),
+    ``temperature`` and ``seed`` override the execution a policy file carries (argmax + naive
+    where it carries none; see :mod:`tokf.rollout.execution`); they apply to learned policies
+    and to ``"pibt"``. ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a
+    SAGE-family policy picks neighbours at evaluation.
     """
+    overrides = {
+        "action_selection": action_selection,
+        "shield": shield,
+        "temperature": temperature,
+        "seed": seed,
+    }
     name = str(name_or_path)
+    if name in ("expert", "orca") and any(v is not None for v in overrides.values()):
+        raise ValueError(f"policy={name} has no execution to override (it plans its own moves)")
     if name == "expert":
         return ExpertPolicy()
     if name == "orca":
         from tokf.rollout.orca import OrcaPolicy  # NumPy only; imported when asked for
 
         return OrcaPolicy()
+    if name == "pibt":
+        from tokf.rollout.pibt import PibtPolicy
+
+        return PibtPolicy(execution=Execution(shield="pibt").replace(**overrides))
     from tokf.models.policy import build_policy  # only learned policies need the models
 
     path = Path(name)
@@ -213,4 +217,5 @@ def load_policy(
         comm_radius=world.get("comm_radius", 7.0),
         device=device,
         name=path.stem,
+        execution=Execution.from_dict(payload.get("execution")).replace(**overrides),
     )

@@ -16,6 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from tokf.world import IDLE, Simulator, arrival_times
+from tokf.world.paths import first_arrival_times
 
 DEADLOCK_WINDOW = 5
 
@@ -30,14 +31,16 @@ class BatchPolicy(Protocol):
 class CaseOutcome:
     """What happened in one case of a rollout."""
 
-    success: bool
-    steps: int  # the step the episode ended at (all on goal, or T_max)
+    success: bool  # every agent on its goal at one step (SPEC §5)
+    steps: int  # the step the episode ended at (all on goal / all reached, or T_max)
     flowtime: int  # sum of arrival times; agents not on their goal at the end count T_max
     agents_on_goal: int
     shielded_moves: int
     deadlock: bool  # failed, and no agent moved in the last DEADLOCK_WINDOW steps
     paths: list[np.ndarray]  # each agent's cells from t = 0 to the end of the episode
     runtime_s: float
+    success_latched: bool = False  # every agent stood on its goal at some step (Li et al.)
+    flowtime_latched: int = 0  # sum of first arrival times; never arrived: T_max
 
 
 def rollout(
@@ -48,11 +51,16 @@ def rollout(
     max_steps: np.ndarray,
     seed: int = 0,
     progress: bool = False,
+    latched: bool = False,
 ) -> list[CaseOutcome]:
     """Run ``B`` cases of ``N`` agents together until each succeeds or reaches its ``max_steps``.
 
-    Every step is one forward pass of the policy over all agents of all unfinished cases.
-    Finished cases idle (their agents stay put) until the whole batch is done.
+    A case succeeds when all its agents stand on their goals at once (SPEC §5), or with
+    ``latched`` (Li et al.'s protocol) once every agent has stood on its goal at some step.
+    Both successes are measured in every case either way. Every step is one forward pass of
+    the policy over all agents of all unfinished cases. Finished cases idle (their agents stay
+    put) until the whole batch is done. Moves a policy's own shield (PIBT) changed count as
+    shielded, beside those the world's shield overrides.
     """
     starts = np.asarray(starts, dtype=np.int64)
     goals = np.asarray(goals, dtype=np.int64)
@@ -61,16 +69,24 @@ def rollout(
     simulator = Simulator(obstacles, starts, goals, seed=seed)
     policy.reset(simulator.obstacles, goals)
     end = np.full(batch, -1, dtype=np.int64)
+    reached = np.zeros(goals.shape[:2], dtype=bool)
+    policy_overridden = np.zeros(goals.shape[:2], dtype=np.int64)
     started = time.perf_counter()
     horizon = int(max_steps.max())
     for t in tqdm(range(horizon + 1), disable=not progress, desc="rollout", leave=False):
-        all_home = simulator.on_goal().all(axis=1)
-        finishing = (end < 0) & (all_home | (t >= max_steps))
+        on_goal = simulator.on_goal()
+        reached |= on_goal
+        done = reached.all(axis=1) if latched else on_goal.all(axis=1)
+        finishing = (end < 0) & (done | (t >= max_steps))
         end[finishing] = t
         if (end >= 0).all():
             break
         actions = np.asarray(policy.act(simulator.positions), dtype=np.int64)
-        actions[end >= 0] = IDLE
+        running = end < 0
+        overridden = getattr(policy, "overridden", None)
+        if overridden is not None:
+            policy_overridden += overridden & running[:, None]
+        actions[~running] = IDLE
         simulator.step(actions)
     runtime = (time.perf_counter() - started) / batch
     trajectory = simulator.trajectory()  # T x B x N x 2
@@ -80,6 +96,7 @@ def rollout(
         positions = trajectory[: steps + 1, case]
         arrived = arrival_times(positions, goals[case])
         on_goal = arrived >= 0
+        first = first_arrival_times(positions, goals[case])
         success = bool(on_goal.all())
         flowtime = int(np.where(on_goal, arrived, max_steps[case]).sum())
         moved = np.abs(np.diff(positions[-DEADLOCK_WINDOW - 1 :], axis=0)).sum()
@@ -89,10 +106,14 @@ def rollout(
                 steps=steps,
                 flowtime=flowtime,
                 agents_on_goal=int(on_goal.sum()),
-                shielded_moves=int(simulator.shielded_moves[case].sum()),
+                shielded_moves=int(
+                    simulator.shielded_moves[case].sum() + policy_overridden[case].sum()
+                ),
                 deadlock=not success and steps >= DEADLOCK_WINDOW and moved == 0,
                 paths=[positions[:, agent] for agent in range(positions.shape[1])],
                 runtime_s=runtime,
+                success_latched=bool((first >= 0).all()),
+                flowtime_latched=int(np.where(first >= 0, first, max_steps[case]).sum()),
             )
         )
     return outcomes

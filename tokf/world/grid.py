@@ -288,3 +288,33 @@ def actions_between(before: np.ndarray, after: np.ndarray) -> np.ndarray:
     if np.abs(delta).sum(-1).max(initial=0) > 1:
         raise ValueError("positions differ by more than one move")
     return _ACTION_OF_DELTA[(delta[..., 0] + 1) * 3 + delta[..., 1] + 1]
+
+
+def distance_fields(obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """``B x N x H x W`` BFS distances to each agent's goal (``-1``: blocked or unreachable).
+
+    The same numbers as :func:`tokf.world.grid.distance_field`, for all agents of all cases at
+    once: one breadth-first wave per distance level, as array shifts, instead of ``B N``
+    Python searches.
+    """
+    obstacles = np.asarray(obstacles, dtype=bool)
+    batch, num_agents = goals.shape[:2]
+    free = ~obstacles[:, None]
+    dist = np.full((batch, num_agents, *obstacles.shape[1:]), -1, dtype=np.int64)
+    case, agent = np.meshgrid(np.arange(batch), np.arange(num_agents), indexing="ij")
+    frontier = np.zeros(dist.shape, dtype=bool)
+    frontier[case, agent, goals[..., 0], goals[..., 1]] = True
+    frontier &= free
+    reached = frontier.copy()
+    level = 0
+    while frontier.any():
+        dist[frontier] = level
+        level += 1
+        wave = np.zeros_like(frontier)
+        wave[..., 1:, :] |= frontier[..., :-1, :]
+        wave[..., :-1, :] |= frontier[..., 1:, :]
+        wave[..., :, 1:] |= frontier[..., :, :-1]
+        wave[..., :, :-1] |= frontier[..., :, 1:]
+        frontier = wave & free & ~reached
+        reached |= frontier
+    return dist

@@ -46,6 +46,15 @@ def arrival_times(positions: np.ndarray, goals: np.ndarray) -> np.ndarray:
     return np.where(on_goal[-1], last_off + 1, -1)
 
 
+def first_arrival_times(positions: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """Per agent, the first step at which it stands on its goal; -1 if it never does.
+
+    Li et al.'s protocol latches an agent's "reached" flag there; their flowtime sums these.
+    """
+    on_goal = (np.asarray(positions) == np.asarray(goals)[None]).all(-1)  # T x N
+    return np.where(on_goal.any(0), np.argmax(on_goal, axis=0), -1)
+
+
 def check_paths(
     obstacles: np.ndarray, starts: np.ndarray, goals: np.ndarray | None, paths: list[np.ndarray]
 ) -> list[str]:

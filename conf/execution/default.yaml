@@ -1,0 +1,5 @@
+# How a policy's action scores become moves (tokf/rollout/execution.py). null: what the policy
+# file carries (argmax + naive for the paper's models; PIBT's own for policy=pibt).
+action_selection: null   # argmax | sample (softmax of scores / temperature, seeded per case)
+shield: null             # naive (SPEC §1, the paper's) | pibt (CS-PIBT)
+temperature: null        # sampling temperature (default 1)

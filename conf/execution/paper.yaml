@@ -1,0 +1,4 @@
+# execution=paper
+action_selection: argmax
+shield: naive
+temperature: null

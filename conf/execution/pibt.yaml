@@ -1,0 +1,4 @@
+# execution=pibt
+action_selection: argmax
+shield: pibt
+temperature: null

@@ -1,0 +1,4 @@
+# execution=sampled
+action_selection: sample
+shield: naive
+temperature: null

@@ -1,0 +1,4 @@
+# execution=sampled_pibt
+action_selection: sample
+shield: pibt
+temperature: null

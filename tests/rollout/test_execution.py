@@ -1,0 +1,146 @@
+"""Execution: action selection and shields, the PIBT baseline, Li's protocol in the rollout."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from support import random_cases
+
+from tokf.rollout.evaluate import horizon
+from tokf.rollout.execution import Execution, ScoredPolicy
+from tokf.rollout.policy import load_policy
+from tokf.rollout.rollout import rollout
+from tokf.world import IDLE, GridMap, check_paths
+
+EXECUTIONS = [
+    {"action_selection": "argmax", "shield": "naive"},
+    {"action_selection": "sample", "shield": "naive"},
+    {"action_selection": "argmax", "shield": "pibt"},
+    {"action_selection": "sample", "shield": "pibt"},
+]
+
+
+class FixedScores(ScoredPolicy):
+    """Every agent scores the actions the same way, whatever it sees."""
+
+    def __init__(self, scores, execution: Execution) -> None:
+        self.scores, self.execution = np.asarray(scores, dtype=float), execution
+
+    def _prepare(self, obstacles, goals) -> None:
+        pass
+
+    def _scores(self, positions):
+        return np.broadcast_to(self.scores, (*positions.shape[:2], 5))
+
+
+def test_bad_execution_settings_name_the_problem() -> None:
+    with pytest.raises(ValueError, match="shield"):
+        Execution(shield="magic")
+    with pytest.raises(ValueError, match="action_selection"):
+        Execution(action_selection="best")
+    with pytest.raises(ValueError, match="temperature"):
+        Execution(temperature=0)
+    with pytest.raises(ValueError, match="unknown execution keys"):
+        Execution.from_dict({"shiled": "pibt"})
+
+
+def test_sampling_follows_the_softmax_and_is_seeded_per_case() -> None:
+    maps, starts, goals = random_cases(batch=3, num_agents=4, size=20)
+    logits = np.log([0.6, 0.3, 0.1, 1e-9, 1e-9])
+    policy = FixedScores(logits, Execution(action_selection="sample", seed=5))
+    policy.reset(maps, goals)
+    draws = np.concatenate([policy.act(starts).ravel() for _ in range(400)])
+    frequency = np.bincount(draws, minlength=5) / draws.size
+    assert np.allclose(frequency[:3], [0.6, 0.3, 0.1], atol=0.04)
+    # A case acts the same alone or in a batch, and a rerun repeats itself.
+    policy.reset(maps, goals)
+    batched = [policy.act(starts) for _ in range(5)]
+    policy.reset(maps[1], goals[1])
+    alone = [policy.act(starts[1]) for _ in range(5)]
+    assert all(np.array_equal(b[1], a) for b, a in zip(batched, alone))
+    other = FixedScores(logits, Execution(action_selection="sample", seed=6))
+    other.reset(maps, goals)
+    assert not all(np.array_equal(b, other.act(starts)) for b in batched)
+
+
+def test_argmax_with_naive_shield_is_the_plain_argmax() -> None:
+    maps, starts, goals = random_cases(batch=2, num_agents=5, size=20)
+    policy = FixedScores([0, 0, 3, 1, 0], Execution())
+    policy.reset(maps, goals)
+    assert (policy.act(starts) == 2).all() and policy.overridden is None
+
+
+def test_pibt_shield_never_lets_the_world_shield_act() -> None:
+    maps, starts, goals = random_cases(batch=4, num_agents=40, size=20)
+    policy = FixedScores([0, 0, 3, 1, 0], Execution(shield="pibt"))  # everyone wants down
+    outcomes = rollout(policy, maps, starts, goals, max_steps=np.full(4, 30))
+    for case, outcome in enumerate(outcomes):
+        assert check_paths(maps[case], starts[case], None, outcome.paths) == []
+        assert outcome.shielded_moves > 0  # PIBT overrode wishes, and those are counted
+
+
+def test_pibt_baseline_solves_small_instances_within_three_times_the_lower_bound() -> None:
+    maps, starts, goals = random_cases(batch=16, num_agents=10, size=20, seed=3)
+    policy = load_policy("pibt")
+    lower = np.array(
+        [
+            max(GridMap(maps[c]).distance_from(tuple(g))[tuple(s)] for s, g in zip(st, go))
+            for c, (st, go) in enumerate(zip(starts, goals))
+        ]
+    )
+    outcomes = rollout(policy, maps, starts, goals, max_steps=3 * lower)
+    assert all(o.success for o in outcomes)
+    for case, outcome in enumerate(outcomes):
+        assert check_paths(maps[case], starts[case], goals[case], outcome.paths) == []
+
+
+@pytest.mark.parametrize("execution", EXECUTIONS, ids=lambda e: "+".join(e.values()))
+def test_every_execution_of_a_shipped_model_gives_valid_rollouts(execution: dict) -> None:
+    maps, starts, goals = random_cases(batch=4, num_agents=20, size=20, seed=1)
+    policy = load_policy("tokf_sage_k3", **execution)
+    assert policy.execution.action_selection == execution["action_selection"]
+    outcomes = rollout(policy, maps, starts, goals, max_steps=np.full(4, 40))
+    for case, outcome in enumerate(outcomes):
+        assert check_paths(maps[case], starts[case], None, outcome.paths) == []
+
+
+def test_policy_files_default_to_the_papers_execution_and_orca_has_none() -> None:
+    assert load_policy("cnn_only").execution == Execution()
+    assert load_policy("pibt").execution.shield == "pibt"
+    with pytest.raises(ValueError, match="no execution"):
+        load_policy("orca", shield="pibt")
+
+
+class Script:
+    """Replays fixed joint actions, then idles."""
+
+    def __init__(self, actions) -> None:
+        self.actions, self.t = actions, 0
+
+    def reset(self, obstacles, goals) -> None:
+        self.t = 0
+
+    def act(self, positions):
+        step = self.actions[self.t] if self.t < len(self.actions) else [IDLE] * positions.shape[1]
+        self.t += 1
+        return np.array([step])
+
+
+def test_latched_success_counts_agents_that_reached_their_goal_at_different_steps() -> None:
+    # A reaches its goal at t=1 and leaves it at t=2, when B reaches its own: never all at once.
+    obstacles = np.zeros((3, 3), dtype=bool)
+    starts, goals = np.array([[[0, 0], [2, 0]]]), np.array([[[0, 1], [2, 1]]])
+    script = [[3, IDLE], [3, 3]]
+    strict = rollout(Script(script), obstacles, starts, goals, max_steps=np.array([6]))[0]
+    assert not strict.success and strict.success_latched and strict.steps == 6
+    latched = rollout(Script(script), obstacles, starts, goals, np.array([6]), latched=True)[0]
+    assert latched.success_latched and latched.steps == 2
+    assert latched.flowtime_latched == 1 + 2
+
+
+def test_horizons_of_both_protocols() -> None:
+    assert horizon(12, 10, "tokf") == 36
+    assert horizon(12, 10, "li") == 2 * 13
+    assert horizon(12, 20, "li") == 3 * 13
+    with pytest.raises(ValueError, match="protocol"):
+        horizon(12, 10, "lee")

@@ -1,0 +1,154 @@
+"""The POGEMA harness: trusted by its own checks against POGEMA 1.4.0, run for real."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from support import REPO, run
+
+from tokf.rollout.pibt import PibtPolicy
+from tokf.suites import pogema_suite
+from tokf.suites.pogema_suite import (
+    TO_POGEMA,
+    PogemaError,
+    PogemaProcess,
+    PogemaSuite,
+    metrics_match,
+    pogema_metrics,
+    run_suite,
+    run_team,
+)
+from tokf.world import ACTIONS, IDLE
+
+SHARED = REPO.parent / "shared" / "pogema"
+SETTINGS = {
+    "max_episode_steps": 128,
+    "on_target": "nothing",
+    "collision_system": "soft",
+    "observation_type": "MAPF",
+}
+
+
+@pytest.fixture(scope="module")
+def pogema_python():
+    """POGEMA's own environment (created on first use, as a user's first run does)."""
+    return pogema_suite.pogema_python(pogema_suite.DEFAULT_VENV)
+
+
+def random_suite(maps: int, agents: list[int]) -> PogemaSuite:
+    return PogemaSuite(
+        name="pogema_random",
+        maps_file=str(SHARED / "01-random-maps.yaml"),
+        results_file=str(SHARED / "01-random-results.csv"),
+        num_agents=agents,
+        max_maps=maps,
+        grid_config=SETTINGS,
+        published=["LaCAM", "SCRIMP"],
+    )
+
+
+class Idle:
+    def reset(self, obstacles, goals) -> None:
+        pass
+
+    def act(self, positions):
+        return np.full(positions.shape[:2], IDLE)
+
+
+class Cycle:
+    """Every agent takes up, left, down, right, idle in turn: each action reaches POGEMA."""
+
+    def reset(self, obstacles, goals) -> None:
+        self.t = 0
+
+    def act(self, positions):
+        self.t += 1
+        return np.full(positions.shape[:2], (self.t - 1) % 5)
+
+
+def test_action_order_is_pogemas() -> None:
+    moves = np.array([[0, 0], [-1, 0], [1, 0], [0, -1], [0, 1]])  # POGEMA's wait up down left right
+    assert np.array_equal(moves[TO_POGEMA], ACTIONS)
+
+
+def test_recomputed_metrics_follow_pogemas_bookkeeping() -> None:
+    goals = np.array([[0, 1], [5, 5]])
+    # Agent 0 arrives at t=2 and stays; agent 1 never arrives: 4 steps, CSR 0.
+    path = np.array(
+        [[[0, 3], [1, 1]], [[0, 2], [1, 2]], [[0, 1], [1, 3]], [[0, 1], [1, 4]], [[0, 1], [1, 3]]]
+    )
+    assert pogema_metrics(path, goals) == {
+        "CSR": 0.0,
+        "ISR": 0.5,
+        "SoC": 2 + 4,
+        "makespan": 4,
+        "ep_length": 4,
+    }
+    # An agent that starts on its goal and stays costs 1; one that leaves at the very last step
+    # keeps the cost of its last arrival.
+    path = np.array([[[0, 1], [5, 4]], [[0, 1], [5, 5]], [[0, 1], [5, 4]]])
+    assert pogema_metrics(path, goals)["SoC"] == 1 + 1
+
+
+def test_idle_policy_scores_csr_zero(pogema_python) -> None:
+    results = run_suite(Idle(), random_suite(3, [8, 16]), progress=False)
+    assert len(results) == 6
+    assert all(r.ours["CSR"] == 0 and r.reported["CSR"] == 0 for r in results)
+    assert all(metrics_match(r.ours, r.reported) for r in results)
+
+
+def test_our_metrics_match_pogemas_episode_by_episode(pogema_python) -> None:
+    results = run_suite(PibtPolicy(), random_suite(6, [8, 64]), progress=False)
+    assert len(results) == 12
+    for result in results:
+        assert metrics_match(result.ours, result.reported), (result.ours, result.reported)
+    assert any(r.ours["CSR"] == 1 for r in results)  # PIBT solves some, so CSR 1 is checked too
+    assert any(r.ours["CSR"] == 0 for r in results)  # and at 64 agents it fails some
+
+
+def test_every_action_reaches_pogema_as_sent(pogema_python) -> None:
+    suite = random_suite(2, [8])
+    with PogemaProcess(pogema_python) as process:
+        results = run_team(Cycle(), process, suite.episodes())
+    path = np.stack(results[0].outcome.paths, axis=1)  # T+1 x N x 2
+    assert len(path) == 129  # nobody finishes by cycling
+
+
+def test_a_wrong_action_order_is_caught(pogema_python, monkeypatch) -> None:
+    monkeypatch.setattr(pogema_suite, "TO_POGEMA", np.arange(5))  # tokf's order sent as is
+    with pytest.raises(PogemaError, match="did not move the agents as sent"):
+        run_suite(Cycle(), random_suite(1, [8]), progress=False)
+
+
+def test_tokf_evaluate_runs_a_suite_and_tables_it_beside_the_published(
+    pogema_python, tmp_path
+) -> None:
+    out = tmp_path / "eval"
+    done = run(
+        "tokf-evaluate",
+        "suite=pogema_random",
+        "policy=pibt",
+        "suite.max_maps=2",
+        "suite.num_agents=[8,16]",
+        f"out_dir={out}",
+        "progress=false",
+    )
+    assert done.returncode == 0, done.stderr
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 4 and {r["shield"] for r in rows} == {"pibt"}
+    assert all(r["metrics_match"] == "True" for r in rows)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["suite"] == "pogema_random" and summary["execution"]["shield"] == "pibt"
+    table = (out / "suite.md").read_text()
+    assert "| pibt (argmax, pibt) |" in table and "| LaCAM |" in table and "| DCC |" in table
+    assert len((out / "rollouts.jsonl").read_text().splitlines()) == 4
+
+
+def test_suite_and_instances_together_is_an_error(tmp_path) -> None:
+    done = run(
+        "tokf-evaluate", "suite=pogema_random", "policy=pibt", "instances=x", f"out_dir={tmp_path}"
+    )
+    assert done.returncode == 2 and "not both" in done.stderr

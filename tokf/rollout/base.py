@@ -1,0 +1,58 @@
+"""What every policy shares: one case or a batch in ``reset``/``act``, and per-case seeds.
+
+Imported by the learned policies, the expert's replay, discrete-ORCA and PIBT alike; it needs
+numpy only.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+from tokf.world.step import _batched
+
+
+class BatchAxisPolicy:
+    """Accept one case or a batch in ``reset``/``act``; subclasses work on batches only.
+
+    ``overridden`` (``B x N`` bool, or None) tells, after ``act``, which agents did not get
+    their first choice because the policy's own collision handling (a PIBT shield) changed it;
+    the rollout adds those to the moves the world's shield overrides.
+    """
+
+    _single = False
+    overridden: np.ndarray | None = None
+
+    def reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        goals = np.asarray(goals, dtype=np.int64)
+        self._single = goals.ndim == 2
+        goals = goals[None] if self._single else goals
+        self._reset(_batched(obstacles, goals.shape[0]), goals)
+
+    def act(self, positions: np.ndarray) -> np.ndarray:
+        positions = np.asarray(positions, dtype=np.int64)
+        actions = self._act(positions[None] if self._single else positions)
+        return actions[0] if self._single else actions
+
+    def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _act(self, positions: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+def case_key(obstacles: np.ndarray, goals: np.ndarray) -> list[int]:
+    """Four 32-bit words identifying a case by its content: seeds a case's own random stream,
+    so that a case acts the same alone or in any batch."""
+    digest = hashlib.blake2b(np.ascontiguousarray(obstacles).tobytes(), digest_size=16)
+    digest.update(np.ascontiguousarray(goals, dtype=np.int64).tobytes())
+    return list(np.frombuffer(digest.digest(), dtype=np.uint32).tolist())
+
+
+def case_rngs(seed: int, obstacles: np.ndarray, goals: np.ndarray) -> list[np.random.Generator]:
+    """One generator per case of a batch, seeded by ``seed`` and the case's content."""
+    return [
+        np.random.default_rng([seed, *case_key(obstacles[case], goals[case])])
+        for case in range(goals.shape[0])
+    ]

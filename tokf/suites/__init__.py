@@ -1,0 +1,40 @@
+"""Benchmark suites the field reads: POGEMA's public episodes and MovingAI's scenarios.
+
+A suite is data plus a protocol, declared in ``conf/suite/<name>.yaml`` (``kind: pogema`` or
+``kind: movingai``): adding one is a config, not code. :func:`evaluate_suite` runs one policy
+(with its execution) over a suite and writes the usual evaluation files plus ``suite.csv`` and
+``suite.md``, the suite's own table beside the published or baseline rows.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+SUITE_KINDS = ("pogema", "movingai")
+
+
+def suite_from_config(cls, config: dict):
+    """A suite dataclass from its ``conf/suite`` mapping; unknown keys are an error naming them."""
+    config = dict(config)
+    config.pop("kind", None)
+    unknown = set(config) - set(cls.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"suite {config.get('name')}: unknown keys {sorted(unknown)}")
+    return cls(**config)
+
+
+def evaluate_suite(policy: str, loaded, suite: dict, out_dir: str | Path, **options) -> dict:
+    """Dispatch on ``suite["kind"]``: :func:`tokf.suites.pogema_suite.evaluate_pogema` or
+    :func:`tokf.suites.movingai.evaluate_movingai`."""
+    kind = suite.get("kind")
+    if kind == "pogema":
+        from tokf.suites.pogema_suite import evaluate_pogema
+
+        return evaluate_pogema(policy, loaded, suite, out_dir, **options)
+    if kind == "movingai":
+        from tokf.suites.movingai import evaluate_movingai
+
+        return evaluate_movingai(policy, loaded, suite, out_dir, **options)
+    raise ValueError(
+        f"suite {suite.get('name')!r}: kind must be one of {SUITE_KINDS}, got {kind!r}"
+    )
