@@ -4,7 +4,8 @@
 eval_dir: outputs/eval         # <eval_data>/<split>/<policy>/summary.json + results.csv
 runs_dir: outputs/runs         # <run>/csv/metrics.csv + run.json (Figs 7-8, Table 1, ablations)
 zoo_dir: tokf/zoo              # model cards (training time, test metrics) when runs are absent
-agents_data: gen_agents        # the evaluation set of Figs 5, 6 and 9
+agents_data: gen_agents        # Figs 5-6: 20x20 throughout (a density stress test), protocol tokf
+li_data: li_agents             # Fig 9: Li et al.'s sets (the map grows with the team), protocol li
 size_data: gen_size            # the evaluation set of Table 2
 experiment_name: cpu           # which training runs (<experiment>-...) Figs 7-8 and Table 1 use
 out_dir: outputs/report

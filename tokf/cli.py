@@ -241,6 +241,7 @@ def report(cfg: DictConfig) -> None:
         size_data=cfg.size_data,
         experiment=cfg.experiment_name,
         machine=machine_description(),
+        li_data=cfg.li_data,
     )
     log.info("report written: %s", readme)
 

@@ -25,7 +25,15 @@ OUTCOMES = {
 
 
 def write_eval(
-    root: Path, data: str, split: str, method: str, successes, extra: int = 10, height: int = 20
+    root: Path,
+    data: str,
+    split: str,
+    method: str,
+    successes,
+    extra: int = 10,
+    height: int = 20,
+    latched=None,
+    protocol: str = "tokf",
 ) -> None:
     folder = root / data / split / method
     folder.mkdir(parents=True)
@@ -52,6 +60,9 @@ def write_eval(
                     "deadlock": False,
                     "max_steps": 45,
                     "expert_solved": True,
+                    "success_latched": bool(success if latched is None else latched[index]),
+                    "flowtime_latched": 90 + extra * (index + 1),
+                    "protocol": protocol,
                 }
             )
     (folder / "summary.json").write_text(json.dumps({"policy": method}))
@@ -165,7 +176,7 @@ def test_build_report_writes_figures_tables_and_readme(eval_dir, tmp_path):
 def test_report_of_nothing_lists_what_is_missing(tmp_path):
     readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo", tmp_path / "r")
     text = readme.read_text()
-    assert "Figs 5, 6, 9: no evaluation" in text and "Table 1: no TOKF training history" in text
+    assert "Figs 5, 6: no evaluation" in text and "Fig 9: no evaluation" in text and "Table 1: no TOKF training history" in text
 
 
 def test_ablation_runs_are_tabled_by_what_and_value(tmp_path):
@@ -179,3 +190,37 @@ def test_ablation_runs_are_tabled_by_what_and_value(tmp_path):
     table = results.load_ablations(tmp_path, "cpu").set_index(["ablation", "value"])
     assert table.loc[("weighted", "last"), "best_val_success_rate"] == 0.31
     assert len(table) == 2
+
+
+def test_fig9_uses_lis_sets_with_latched_success(eval_dir, tmp_path):
+    # Strictly, nobody succeeds at 20 robots; latched, 3 of 4 do: Li's protocol counts latched.
+    for method in ("tokf_sage_k3", "pibt"):
+        write_eval(eval_dir, "li_agents", "agents_010", method, [1, 1, 1, 1], protocol="li")
+        write_eval(eval_dir, "li_agents", "agents_020", method, [0, 0, 0, 0],
+                   latched=[1, 1, 1, 0], protocol="li")
+    out = tmp_path / "report"
+    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    assert "Set `li_agents`, protocol `li`" in text
+    rates = pd.read_csv(out / "fig9_success_rate.csv", index_col=0)
+    assert rates.loc["TOKF-GraphSAGE (K=3)", "20"] == pytest.approx(0.75)
+    decrease = pd.read_csv(out / "fig9_decrease_rate.csv", index_col=0)
+    assert decrease.loc["TOKF-GraphSAGE (K=3)", "20"] == pytest.approx(25.0)
+    assert "PIBT (greedy, nothing learned)" in decrease.index
+
+
+def test_pogema_suites_are_tabled_beside_the_published_rows(eval_dir, tmp_path):
+    folder = eval_dir / "pogema_random" / "pibt"
+    folder.mkdir(parents=True)
+    pd.DataFrame(
+        [
+            {"method": "pibt (argmax, pibt)", "num_agents": 8, "episodes": 2, "CSR": 1.0,
+             "ISR": 1.0, "SoC": 100},
+            {"method": "SCRIMP", "num_agents": 8, "episodes": 2, "CSR": 0.5, "ISR": 0.9,
+             "SoC": 120},
+        ]
+    ).to_csv(folder / "suite.csv", index=False)
+    out = tmp_path / "report"
+    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    assert "### pogema_random: CSR" in text
+    table = pd.read_csv(out / "pogema_random_csr.csv", index_col=0)
+    assert table.index.tolist() == ["pibt (argmax, pibt)", "SCRIMP"]

@@ -42,7 +42,7 @@ def _style(name: str) -> dict:
     if method is None:
         return {"color": "grey", "marker": "x", "linestyle": ":"}
     if method.family == "baseline":
-        colour = "tab:green" if name == "orca" else "tab:olive"
+        colour = {"orca": "tab:green", "pibt": "tab:orange"}.get(name, "tab:olive")
         return {"color": colour, "marker": "s", "linestyle": "--"}
     marker = {0: "o", 1: "v", 2: "^", 3: "o"}[method.hops]
     line = "-" if method.family == "tokf_sage" else "--"
@@ -123,6 +123,73 @@ def _labelled(table: pd.DataFrame) -> pd.DataFrame:
     return table
 
 
+def _fig9_section(summary: pd.DataFrame, out_dir: Path, data: str, protocol: str) -> str | None:
+    """Fig 9: the decrease rate of every learned method (and PIBT) at more robots."""
+    rates = results.decrease_rate(summary, "num_agents", TRAIN_AGENTS)
+    shown = [m for m in rates.index if m in results.LEARNED or m == "pibt"]
+    if not shown or TRAIN_AGENTS not in rates.columns:
+        return None
+    rates = rates.loc[shown, [c for c in rates.columns if c != TRAIN_AGENTS]]
+    figure, axis = plt.subplots(figsize=(6.4, 4.4))
+    for name in rates.index:
+        axis.plot(rates.columns, rates.loc[name], label=label(name), **_style(name))
+    axis.axhline(PAPER_MAX_DR_AGENTS, color="grey", linestyle=":", label="paper's max")
+    axis.set_xlabel("number of robots (trained with 10)")
+    axis.set_ylabel("decrease rate of success rate (%)")
+    axis.set_title(f"Fig 9: generalization to more robots ({data}, protocol {protocol})")
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=7, bbox_to_anchor=(1.02, 1), loc="upper left")
+    _save(figure, out_dir, "fig9_decrease_rate")
+    tokf_rows = [m for m in rates.index if m.startswith("tokf_sage")]
+    worst = rates.loc[tokf_rows].max().max() if tokf_rows else float("nan")
+    setting = (
+        "Li et al.'s sets and protocol (the paper's): the map grows with the team (20 robots on "
+        "28x28 ... 60 on 50x50, 100 on 65x65), success latches when every robot has stood on its "
+        "goal, horizon rate x (T* + 1)"
+        if protocol == "li"
+        else "20x20 maps throughout (a density stress test, not the paper's setting), strict "
+        "success within 3 T*"
+    )
+    rates_sr = summary.pivot(index="method", columns="num_agents", values="success_rate")
+    return (
+        f"## Fig 9: decrease rate at more robots\n\nSet `{data}`, protocol `{protocol}`: "
+        f"{setting}. `DR = (SR_10 - SR_N) / SR_10` in %.\n\n"
+        + _write_table(_labelled(rates), out_dir, "fig9_decrease_rate", ".1f")
+        + f"\n\nPaper: at most {PAPER_MAX_DR_AGENTS}% for TOKF. Ours: at most "
+        f"{worst:.1f}% for TOKF.\n\nThe success rates behind it:\n\n"
+        + _write_table(_labelled(rates_sr), out_dir, "fig9_success_rate", ".2f")
+        + "\n\n![Fig 9](fig9_decrease_rate.png)\n"
+    )
+
+
+def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
+    """Every POGEMA suite evaluated under ``eval_dir``: CSR per team size, beside the
+    published rows of the same episodes."""
+    tables = []
+    for suite_dir in sorted(Path(eval_dir).glob("pogema_*")):
+        frames = [pd.read_csv(path) for path in sorted(suite_dir.glob("*/suite.csv"))]
+        if not frames:
+            continue
+        rows = pd.concat(frames).drop_duplicates(subset=["method", "num_agents"])
+        table = rows.pivot(index="method", columns="num_agents", values="CSR")
+        ours = [m for m in table.index if m not in ("LaCAM", "SCRIMP", "DCC", "MAMBA")]
+        table = table.loc[ours + [m for m in table.index if m not in ours]]
+        tables.append(
+            f"### {suite_dir.name}: CSR\n\n"
+            + _write_table(table, out_dir, f"{suite_dir.name}_csr", ".3f")
+            + "\n"
+        )
+    if not tables:
+        return None
+    return (
+        "## POGEMA suites (inside POGEMA 1.4.0)\n\n"
+        "`tokf-evaluate suite=pogema_*`: POGEMA's public episodes (`../shared/pogema`), "
+        "max_episode_steps 128, soft collisions; CSR = all agents on target at the end. "
+        "Methods are named with their execution (action selection, shield); LaCAM, SCRIMP "
+        "and DCC are the published rows of the same episodes.\n\n" + "\n".join(tables)
+    )
+
+
 def build_report(
     eval_dir: str | Path,
     runs_dir: str | Path,
@@ -132,6 +199,7 @@ def build_report(
     size_data: str = "gen_size",
     experiment: str = "cpu",
     machine: str = "",
+    li_data: str = "li_agents",
 ) -> Path:
     """Write every figure and table that the finished runs allow, and the report's README."""
     out_dir = Path(out_dir)
@@ -142,14 +210,14 @@ def build_report(
     # Figs 5, 6 and 9 and the comparison table: the agents sweep.
     agents_cases = results.load_evaluations(eval_dir, agents_data)
     if agents_cases.empty:
-        missing.append(f"Figs 5, 6, 9: no evaluation under {Path(eval_dir) / agents_data}")
+        missing.append(f"Figs 5, 6: no evaluation under {Path(eval_dir) / agents_data}")
     else:
         summary = results.by_num_agents(agents_cases)
         figure, axis = _curve_figure(
             summary, "success_rate", "success rate", "num_agents", "number of robots"
         )
         axis.set_ylim(-0.02, 1.02)
-        axis.set_title("Fig 5: success rate, 20x20 maps")
+        axis.set_title(f"Fig 5: success rate, 20x20 maps ({agents_data}, protocol tokf)")
         _save(figure, out_dir, "fig5_success_rate")
         figure, axis = _curve_figure(
             summary, "flowtime_increase", "flowtime increase", "num_agents", "number of robots"
@@ -167,7 +235,9 @@ def build_report(
         sections.append(
             "## Comparison (Figs 5-6)\n\n"
             f"Success rate (SR) and flowtime increase (FI, successful cases) on `{agents_data}`: "
-            "20x20 maps, 10% obstacles, cases per agent count: "
+            "20x20 maps throughout (a density stress test; Fig 9 uses Li et al.'s growing "
+            "maps), 10% obstacles, protocol tokf (strict success within 3 T*), cases per agent "
+            "count: "
             + ", ".join(f"{n}: {c}" for n, c in counts.items())
             + '. FI is left blank where a method solved nothing. "on goal": the fraction of '
             "robots standing on their goal when the episode ends (success needs all of them), "
@@ -176,29 +246,20 @@ def build_report(
             + "\n\n![Fig 5](fig5_success_rate.png) ![Fig 6](fig6_flowtime_increase.png) "
             "![robots on goal](fig5b_robots_on_goal.png)\n"
         )
-        rates = results.decrease_rate(summary, "num_agents", TRAIN_AGENTS)
-        learned = [m for m in rates.index if m in results.LEARNED]
-        if learned:
-            rates = rates.loc[learned, [c for c in rates.columns if c != TRAIN_AGENTS]]
-            figure, axis = plt.subplots(figsize=(6.4, 4.4))
-            for name in rates.index:
-                axis.plot(rates.columns, rates.loc[name], label=label(name), **_style(name))
-            axis.axhline(PAPER_MAX_DR_AGENTS, color="grey", linestyle=":", label="paper's max")
-            axis.set_xlabel("number of robots (trained with 10)")
-            axis.set_ylabel("decrease rate of success rate (%)")
-            axis.set_title("Fig 9: generalization to more robots")
-            axis.grid(alpha=0.3)
-            axis.legend(fontsize=7, bbox_to_anchor=(1.02, 1), loc="upper left")
-            _save(figure, out_dir, "fig9_decrease_rate")
-            worst = rates.loc[[m for m in rates.index if m.startswith("tokf_sage")]].max().max()
-            sections.append(
-                "## Fig 9: decrease rate at more robots\n\n"
-                "`DR = (SR_10 - SR_N) / SR_10` in %, per learned method.\n\n"
-                + _write_table(_labelled(rates), out_dir, "fig9_decrease_rate", ".1f")
-                + f"\n\nPaper: at most {PAPER_MAX_DR_AGENTS}% for TOKF. Ours: at most "
-                f"{worst:.1f}% for TOKF.\n\n![Fig 9](fig9_decrease_rate.png)\n"
-            )
 
+    # Fig 9: Li et al.'s sets and protocol where they were evaluated, else the agents sweep.
+    li_cases = results.load_evaluations(eval_dir, li_data)
+    if not li_cases.empty:
+        protocol = "li" if (li_cases.get("protocol") == "li").all() else "tokf"
+        section = _fig9_section(results.by_num_agents(li_cases), out_dir, li_data, protocol)
+    elif not agents_cases.empty:
+        missing.append(f"Fig 9 on Li's sets: no evaluation under {Path(eval_dir) / li_data}")
+        section = _fig9_section(summary, out_dir, agents_data, "tokf")
+    else:
+        section = None
+        missing.append("Fig 9: no evaluation")
+    if section:
+        sections.append(section)
     zoo_test = results.zoo_test_table(zoo_dir)
     if not zoo_test.empty:
         instances = {
@@ -312,6 +373,9 @@ def build_report(
     else:
         missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
 
+    pogema = _pogema_section(eval_dir, out_dir)
+    if pogema:
+        sections.append(pogema)
     sections.append(_differences(training, experiment))
     if (out_dir / "animation.gif").is_file():
         sections.append("## Animation\n\n![a rollout](animation.gif)\n")

@@ -32,6 +32,7 @@ class Method:
 METHODS: dict[str, Method] = {
     "expert": Method("Expert (CBS; ECBS beyond its budget)", "reference"),
     "orca": Method("discrete-ORCA", "baseline"),
+    "pibt": Method("PIBT (greedy, nothing learned)", "baseline"),
     "cnn_only": Method("CNN-only", "baseline"),
     "gso_k3": Method("GNN-GSO (K=3)", "gso", 3),
     **{f"sage_k{k}": Method(f"GraphSAGE (K={k})", "sage", k) for k in (1, 2, 3)},
@@ -66,6 +67,12 @@ def load_evaluations(eval_dir: str | Path, eval_data: str) -> pd.DataFrame:
         return pd.DataFrame()
     cases = pd.concat(frames, ignore_index=True)
     cases["success"] = cases["success"].astype(str).str.lower().isin(["true", "1"])
+    if "protocol" in cases:
+        # Li et al.'s protocol: success latches, flowtime sums first arrivals.
+        li = cases["protocol"] == "li"
+        latched = cases["success_latched"].astype(str).str.lower().isin(["true", "1"])
+        cases.loc[li, "success"] = latched[li]
+        cases.loc[li, "flowtime"] = cases.loc[li, "flowtime_latched"]
     return cases
 
 
