@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m tokf.bench world|expert|data [options]`` (``--help`` on each).
+"""Benchmarks: ``python -m tokf.bench world|expert|data|train|rollout [options]`` (``--help`` on each).
 
 They print medians and ratios measured side by side in one run; none of them is a test.
 """
@@ -9,7 +9,7 @@ import importlib
 import logging
 import sys
 
-SUITES = ("world", "expert", "data", "train")
+SUITES = ("world", "expert", "data", "train", "rollout")
 
 
 def main() -> None:

@@ -95,8 +95,11 @@ def loader_seconds(store, repeats: int = 50) -> float:
     return _timed(lambda: store[rng.choice(len(store), BATCH, replace=False).tolist()], repeats)
 
 
-def rollout_throughput(num_agents: int, num_cases: int, size: int, steps: int) -> float:
-    """Agent-steps per second of the batched decentralized rollout of TOKF K=3."""
+def rollout_throughput(
+    num_agents: int, num_cases: int, size: int, steps: int, policy=None
+) -> float:
+    """Agent-steps per second of the batched decentralized rollout of ``policy`` (default:
+    TOKF K=3, untrained, argmax + naive shield)."""
     from tokf.models.policy import build_policy
     from tokf.rollout.policy import LearnedPolicy
     from tokf.rollout.rollout import rollout
@@ -105,7 +108,7 @@ def rollout_throughput(num_agents: int, num_cases: int, size: int, steps: int) -
     rng = np.random.default_rng(0)
     grids = [GridMap.random(size, size, 0.1, rng) for _ in range(num_cases)]
     instances = [sample_instance(g, num_agents, rng) for g in grids]
-    policy = LearnedPolicy(build_policy("tokf_sage", hops=3))
+    policy = policy or LearnedPolicy(build_policy("tokf_sage", hops=3))
     arguments = (
         policy,
         np.stack([g.obstacles for g in grids]),
