@@ -4,6 +4,7 @@
 #   tokf-train experiment=paper model=tokf_sage trainer=gpu
 defaults:
   - _self_
+  - recipe: paper        # paper | ctg (cost-to-go + sampled PIBT execution + DAgger)
   - model: tokf_sage
   - trainer: cpu
   - logger: wandb
@@ -13,7 +14,7 @@ defaults:
 experiment_name: cpu
 data_name: cpu
 data_dir: outputs/data/${data_name}
-run_name: ${experiment_name}-${model.graph}-k${model.hops}
+run_name: ${experiment_name}-${model.graph}-k${model.hops}${recipe_suffix}
 out_dir: outputs/runs/${run_name}
 seed: 0
 resume: false          # true: continue from <out_dir>/checkpoints/last.ckpt; auto: if it exists
@@ -23,6 +24,7 @@ online_expert: true    # Li et al.'s DAgger-style data aggregation (callbacks.on
 world:
   obs_radius: 5
   comm_radius: 7.0
+  cost_to_go: false    # true: a 4th channel, the BFS cost-to-go over the window (robots know the map)
 
 datamodule:
   _target_: tokf.training.datamodule.ImitationDataModule
@@ -31,6 +33,7 @@ datamodule:
   num_workers: 0
   obs_radius: ${world.obs_radius}
   comm_radius: ${world.comm_radius}
+  cost_to_go: ${world.cost_to_go}
   max_train_cases: null
   max_valid_cases: null
   seed: ${seed}
@@ -45,6 +48,15 @@ module:
   obs_radius: ${world.obs_radius}
   comm_radius: ${world.comm_radius}
   channels_last: true   # CPU convolution layout (same results, ~1.4x faster here)
+  cost_to_go: ${world.cost_to_go}
+  execution: ${execution}
+
+# How the policy will be deployed: validation rollouts (which choose the best checkpoint) and
+# the online expert use it, and the policy file carries it as its default.
+execution:
+  action_selection: argmax   # argmax | sample
+  shield: naive              # naive | pibt
+  temperature: 1.0
 
 hydra:
   job:

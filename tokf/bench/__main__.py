@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m tokf.bench world|expert|data|train|rollout [options]`` (``--help`` on each).
+"""Benchmarks: ``python -m tokf.bench world|expert|data|train|rollout [options]``.
 
 They print medians and ratios measured side by side in one run; none of them is a test.
 """

@@ -13,7 +13,7 @@ import numpy as np
 
 from tokf.data.generate import MANIFEST, SOLVER_CODES
 from tokf.data.shards import read_npz
-from tokf.world.grid import GridMap, actions_between
+from tokf.world.grid import GridMap, actions_between, distance_fields
 from tokf.world.instance import Instance
 from tokf.world.observe import CommunicationGraph, communication_graph, field_of_view
 
@@ -168,17 +168,24 @@ def expert_steps(
     goals: np.ndarray,
     obs_radius: int = 5,
     comm_radius: float = 7.0,
+    cost_to_go: bool = False,
 ) -> ExpertSteps:
     """Observations, expert actions and graphs of every step of a plan, in one batched call.
 
     The steps of a case are the batch: the T states before each move share one map.
+    ``cost_to_go`` adds the cost-to-go channel (:func:`tokf.world.observe.field_of_view`).
     """
     joint_path = np.asarray(joint_path, dtype=np.int64)
     positions = joint_path[:-1]
     steps = len(positions)
     goals_per_step = np.broadcast_to(goals, positions.shape)
+    distances = (
+        distance_fields(np.asarray(obstacles)[None], np.asarray(goals)[None])
+        if cost_to_go
+        else None
+    )
     return ExpertSteps(
-        observations=field_of_view(obstacles, positions, goals_per_step, obs_radius),
+        observations=field_of_view(obstacles, positions, goals_per_step, obs_radius, distances),
         actions=actions_between(joint_path[:-1], joint_path[1:]).reshape(steps, -1),
         graph=communication_graph(positions, goals_per_step, comm_radius),
         positions=positions,

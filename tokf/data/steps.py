@@ -24,8 +24,10 @@ class ExpertStepStore(torch.utils.data.Dataset):
     a ready ``Batch``.
     """
 
-    def __init__(self, obs_radius: int = 5, comm_radius: float = 7.0) -> None:
-        self.obs_radius, self.comm_radius = obs_radius, comm_radius
+    def __init__(
+        self, obs_radius: int = 5, comm_radius: float = 7.0, cost_to_go: bool = False
+    ) -> None:
+        self.obs_radius, self.comm_radius, self.cost_to_go = obs_radius, comm_radius, cost_to_go
         self._observations: list[np.ndarray] = []
         self._actions: list[np.ndarray] = []
         self._edges: list[np.ndarray] = []
@@ -36,16 +38,23 @@ class ExpertStepStore(torch.utils.data.Dataset):
 
     @classmethod
     def from_cases(
-        cls, cases: CaseSet, obs_radius: int = 5, comm_radius: float = 7.0, progress: bool = False
+        cls,
+        cases: CaseSet,
+        obs_radius: int = 5,
+        comm_radius: float = 7.0,
+        progress: bool = False,
+        cost_to_go: bool = False,
     ) -> ExpertStepStore:
-        store = cls(obs_radius, comm_radius)
+        store = cls(obs_radius, comm_radius, cost_to_go)
         for case in tqdm(range(len(cases)), desc=f"steps of {cases.split}", disable=not progress):
             store.add(cases.obstacles(case), cases.joint_path(case), cases.goals[case])
         return store
 
     def add(self, obstacles: np.ndarray, joint_path: np.ndarray, goals: np.ndarray) -> int:
         """Add every step of one expert plan (``T+1 x N x 2``); returns the number of steps."""
-        steps = expert_steps(obstacles, joint_path, goals, self.obs_radius, self.comm_radius)
+        steps = expert_steps(
+            obstacles, joint_path, goals, self.obs_radius, self.comm_radius, self.cost_to_go
+        )
         num_agents = steps.actions.shape[1]
         if self._actions and self._actions[0].shape[1] != num_agents:
             raise ValueError(

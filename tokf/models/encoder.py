@@ -31,6 +31,8 @@ class LiCNN(nn.Module):
         channels: Sequence[int] = LI_CHANNELS,
         pool_after: Sequence[int] = (1, 3, 5),
         out_dim: int = 128,
+        input_offset: Sequence[float] | None = None,
+        input_scale: Sequence[float] | None = None,
     ) -> None:
         super().__init__()
         channels, pool_after = tuple(channels), set(pool_after)
@@ -41,6 +43,17 @@ class LiCNN(nn.Module):
                 f"pool_after {sorted(pool_after)} names convs outside 1..{len(channels) - 1}"
             )
         self.fov, self.in_channels, self.out_dim = fov, channels[0], out_dim
+        # How raw (uint8) channels become inputs, x -> (x - offset) * scale: identity for the
+        # binary channels, [-1, 1] for the cost-to-go. Derived from the build arguments, so
+        # not part of the weights (persistent=False).
+        normalize = input_offset is not None or input_scale is not None
+        offset = torch.tensor(input_offset or [0.0] * channels[0]).reshape(1, -1, 1, 1)
+        scale = torch.tensor(input_scale or [1.0] * channels[0]).reshape(1, -1, 1, 1)
+        if offset.shape[1] != channels[0] or scale.shape[1] != channels[0]:
+            raise ValueError(f"input_offset / input_scale need {channels[0]} values")
+        self.register_buffer("input_offset", offset, persistent=False)
+        self.register_buffer("input_scale", scale, persistent=False)
+        self.normalize = normalize
 
         layers: list[nn.Module] = []
         side = fov
@@ -69,6 +82,8 @@ class LiCNN(nn.Module):
         x = observation.reshape(-1, *observation.shape[-3:])
         if not x.is_floating_point():
             x = x.float()
+        if self.normalize:
+            x = (x - self.input_offset) * self.input_scale
         if self.channels_last:
             x = x.contiguous(memory_format=torch.channels_last)
         x = self.features(x).flatten(1)

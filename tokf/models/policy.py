@@ -9,6 +9,7 @@ from torch import Tensor, nn
 
 from tokf.models.encoder import LI_CHANNELS, LiCNN
 from tokf.models.graph import GraphKind, GraphStack
+from tokf.world.observe import COST_TO_GO_CLIP
 
 NUM_ACTIONS = 5
 
@@ -72,14 +73,24 @@ def build_policy(
     root_weight: bool = True,
     activate_last: bool = False,
     seed: int = 0,
+    cost_to_go: bool = False,
 ) -> Policy:
     """A :class:`Policy` of the family from flat hyper-parameters (the Hydra model config).
 
     ``graph`` is ``none`` (CNN-only), ``gso``, ``sage`` or ``tokf_sage``; ``hops`` is K (filter
     taps for gso, layers for the SAGE kinds; ignored for none). ``graph_out_dim`` is the graph
     part's output size (the paper's 7), unused for none, whose head reads the knowledge vector.
+    ``cost_to_go`` reads a fourth observation channel, the cost-to-go (decoded to [-1, 1]).
     """
-    encoder = LiCNN(fov=fov, channels=tuple(cnn_channels), out_dim=knowledge_dim)
+    channels = tuple(cnn_channels)
+    scale = offset = None
+    if cost_to_go:
+        channels = (4, *channels[1:])
+        offset = (0.0, 0.0, 0.0, float(COST_TO_GO_CLIP))
+        scale = (1.0, 1.0, 1.0, 1.0 / COST_TO_GO_CLIP)
+    encoder = LiCNN(
+        fov=fov, channels=channels, out_dim=knowledge_dim, input_offset=offset, input_scale=scale
+    )
     stack = GraphStack(
         kind=graph,
         in_dim=knowledge_dim,

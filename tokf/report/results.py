@@ -164,12 +164,14 @@ def zoo_test_table(zoo_dir: str | Path) -> pd.DataFrame:
 
 
 def run_method(run_name: str, experiment: str) -> str | None:
-    """``cpu-tokf_sage-k3`` -> ``tokf_sage_k3``; ``cpu-none-k1`` -> ``cnn_only``; else None."""
-    match = re.fullmatch(rf"{re.escape(experiment)}-(none|gso|sage|tokf_sage)-k(\d+)", run_name)
+    """``cpu-tokf_sage-k3`` -> ``tokf_sage_k3``; ``cpu-none-k1`` -> ``cnn_only``;
+    ``cpu-sage-k3-ctg`` -> ``sage_k3_ctg``; else None."""
+    pattern = rf"{re.escape(experiment)}-(none|gso|sage|tokf_sage)-k(\d+)(-ctg)?"
+    match = re.fullmatch(pattern, run_name)
     if not match:
         return None
-    graph, hops = match.groups()
-    return "cnn_only" if graph == "none" else f"{graph}_k{hops}"
+    graph, hops, ctg = match.groups()
+    return ("cnn_only" if graph == "none" else f"{graph}_k{hops}") + ("_ctg" if ctg else "")
 
 
 def run_history(run_dir: str | Path) -> pd.DataFrame:

@@ -16,7 +16,7 @@ import torch
 from tokf.rollout.base import BatchAxisPolicy
 from tokf.rollout.execution import Execution, ScoredPolicy
 from tokf.world import IDLE, GridMap, Instance, communication_graph, field_of_view
-from tokf.world.grid import actions_between
+from tokf.world.grid import actions_between, distance_fields
 
 if TYPE_CHECKING:
     from tokf.rollout.orca import OrcaPolicy
@@ -42,21 +42,27 @@ class LearnedPolicy(ScoredPolicy):
         device: str | torch.device = "cpu",
         name: str = "",
         execution: Execution | None = None,
+        cost_to_go: bool = False,
     ) -> None:
         self.model = model.to(device).eval()
         self.execution = execution or Execution()
+        self.cost_to_go = cost_to_go
         self.obs_radius = obs_radius
         self.comm_radius = comm_radius
         self.device = torch.device(device)
         self.name = name
 
     def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        pass  # the observation is built from the map, goals and positions at every step
+        # The observation is built from the map, goals and positions at every step; the
+        # cost-to-go channel reads each agent's distance field, computed once here.
+        self._distances = distance_fields(obstacles, goals) if self.cost_to_go else None
 
     @torch.inference_mode()
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]
-        observations = field_of_view(self.obstacles, positions, self.goals, self.obs_radius)
+        observations = field_of_view(
+            self.obstacles, positions, self.goals, self.obs_radius, self._distances
+        )
         graph = communication_graph(positions, self.goals, self.comm_radius)
         logits = self.model.forward_tensors(
             torch.from_numpy(observations.reshape(batch * num_agents, *observations.shape[2:])).to(
@@ -218,4 +224,5 @@ def load_policy(
         device=device,
         name=path.stem,
         execution=Execution.from_dict(payload.get("execution")).replace(**overrides),
+        cost_to_go=world.get("cost_to_go", False),
     )

@@ -9,6 +9,7 @@ import numpy as np
 from lightning.pytorch import Callback, LightningModule, Trainer
 
 from tokf.rollout.evaluate import EvalCase, result_rows, run_cases, summarize
+from tokf.rollout.execution import Execution
 from tokf.rollout.policy import LearnedPolicy
 from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome
 
@@ -17,7 +18,12 @@ log = logging.getLogger(__name__)
 
 def _policy_of(module: LightningModule) -> LearnedPolicy:
     return LearnedPolicy(
-        module.policy, module.hparams.obs_radius, module.hparams.comm_radius, device=module.device
+        module.policy,
+        module.hparams.obs_radius,
+        module.hparams.comm_radius,
+        device=module.device,
+        cost_to_go=module.hparams.get("cost_to_go", False),
+        execution=Execution.from_dict(module.hparams.get("execution")),
     )
 
 
@@ -59,6 +65,11 @@ class OnlineExpert(Callback):
     different window each time). For each failure, take the state where it went wrong (the
     start of its final standstill, or the step where the expert would have finished), have
     the expert solve from there, and add that plan's steps to the training set.
+
+    ``states="visited"`` is DAgger proper: from every rollout, failed or not, the expert labels
+    ``states_per_rollout`` states drawn uniformly from those the policy visited (CBS from that
+    joint state, the whole plan from there added). The rollouts use the policy's deployed
+    execution (the module's ``execution``).
     """
 
     def __init__(
@@ -68,9 +79,15 @@ class OnlineExpert(Callback):
         time_limit: float = 2.0,
         node_limit: int = 2000,
         seed: int = 0,
+        states: str = "stuck",
+        states_per_rollout: int = 2,
     ) -> None:
+        if states not in ("stuck", "visited"):
+            raise ValueError(f"online_expert.states must be stuck or visited, got {states!r}")
         self.every_n_epochs, self.num_cases = every_n_epochs, num_cases
         self.time_limit, self.node_limit, self.seed = time_limit, node_limit, seed
+        self.states, self.states_per_rollout = states, states_per_rollout
+        self.rng = np.random.default_rng(seed)
         self.added_cases = 0
 
     def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
@@ -87,20 +104,27 @@ class OnlineExpert(Callback):
         outcomes = _rollout(pl_module, cases, self.seed + trainer.current_epoch)
         failures = added = 0
         for case, outcome in zip(cases, outcomes):
-            if outcome.success:
+            failures += not outcome.success
+            positions = np.stack(outcome.paths, axis=1)
+            if self.states == "visited":
+                picks = self.rng.choice(len(positions), self.states_per_rollout)
+                states = [positions[t] for t in picks]
+            elif outcome.success:
                 continue
-            failures += 1
-            state = _stuck_state(np.stack(outcome.paths, axis=1), case.makespan_opt or 0)
-            try:
-                instance = Instance(GridMap(case.obstacles), state, case.goals)
-                solution = solve(
-                    instance, "cbs", time_limit=self.time_limit, node_limit=self.node_limit
-                )
-            except SolverError:
-                continue
-            if solution.makespan > 0:
-                datamodule.train_store.add(case.obstacles, pad_paths(solution.paths), case.goals)
-                added += 1
+            else:
+                states = [_stuck_state(positions, case.makespan_opt or 0)]
+            for state in states:
+                try:
+                    instance = Instance(GridMap(case.obstacles), state, case.goals)
+                    solution = solve(
+                        instance, "cbs", time_limit=self.time_limit, node_limit=self.node_limit
+                    )
+                except SolverError:
+                    continue
+                if solution.makespan > 0:
+                    plan = pad_paths(solution.paths)
+                    datamodule.train_store.add(case.obstacles, plan, case.goals)
+                    added += 1
         self.added_cases += added
         pl_module.log("online_expert/failures", float(failures))
         pl_module.log("online_expert/added_cases", float(self.added_cases))

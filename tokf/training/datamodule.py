@@ -36,6 +36,7 @@ class ImitationDataModule(LightningDataModule):
         num_workers: int = 0,
         obs_radius: int = 5,
         comm_radius: float = 7.0,
+        cost_to_go: bool = False,
         max_train_cases: int | None = None,
         max_valid_cases: int | None = None,
         seed: int = 0,
@@ -43,7 +44,7 @@ class ImitationDataModule(LightningDataModule):
         super().__init__()
         self.data_dir = Path(data_dir)
         self.batch_size, self.num_workers = batch_size, num_workers
-        self.obs_radius, self.comm_radius = obs_radius, comm_radius
+        self.obs_radius, self.comm_radius, self.cost_to_go = obs_radius, comm_radius, cost_to_go
         self.max_train_cases, self.max_valid_cases = max_train_cases, max_valid_cases
         self.seed = seed
         self.train_store: ExpertStepStore | None = None
@@ -61,8 +62,13 @@ class ImitationDataModule(LightningDataModule):
             train = train.subset(slice(0, self.max_train_cases))
         if self.max_valid_cases:
             valid = valid.subset(slice(0, self.max_valid_cases))
-        self.train_store = ExpertStepStore.from_cases(train, self.obs_radius, self.comm_radius)
-        self.valid_store = ExpertStepStore.from_cases(valid, self.obs_radius, self.comm_radius)
+        world = {"cost_to_go": self.cost_to_go}
+        self.train_store = ExpertStepStore.from_cases(
+            train, self.obs_radius, self.comm_radius, **world
+        )
+        self.valid_store = ExpertStepStore.from_cases(
+            valid, self.obs_radius, self.comm_radius, **world
+        )
         self.train_cases: list[EvalCase] = eval_cases(train)
         self.valid_cases: list[EvalCase] = eval_cases(valid)
         log.info(

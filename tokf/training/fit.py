@@ -74,7 +74,7 @@ def fit(
         payload["build"],
         payload["state_dict"],
         payload["world"],
-        {"training": summary},
+        {"training": summary, "execution": payload.get("execution")},
     )
     atomic_write_text(out_dir / "run.json", json.dumps(summary, indent=2) + "\n")
     log.info(

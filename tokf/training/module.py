@@ -7,6 +7,7 @@ import torch.nn.functional as F  # noqa: N812 - the conventional name
 from lightning.pytorch import LightningModule
 
 from tokf.models.policy import build_policy
+from tokf.rollout.execution import Execution
 from tokf.rollout.policy import POLICY_FORMAT
 
 
@@ -16,7 +17,9 @@ class ImitationModule(LightningModule):
     ``model`` holds the keyword arguments of :func:`tokf.models.policy.build_policy`, so a
     checkpoint rebuilds its policy with no code beyond tokf's. Every checkpoint also carries a
     ``tokf_policy`` entry (plain types and tensors) that :func:`tokf.load_policy` reads without
-    importing Lightning.
+    importing Lightning. ``execution`` (:class:`tokf.rollout.execution.Execution`'s fields) is
+    how the policy will be deployed: validation and the online expert roll out with it, and
+    the policy file carries it as its default.
     """
 
     def __init__(
@@ -28,10 +31,12 @@ class ImitationModule(LightningModule):
         obs_radius: int = 5,
         comm_radius: float = 7.0,
         channels_last: bool = True,
+        cost_to_go: bool = False,
+        execution: dict | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
-        self.policy = build_policy(**model)
+        self.policy = build_policy(**model, cost_to_go=cost_to_go)
         if channels_last:  # same numbers, a faster layout for CPU convolutions
             self.policy.encoder.use_channels_last()
 
@@ -84,11 +89,13 @@ class ImitationModule(LightningModule):
         """What :func:`tokf.load_policy` needs: build arguments, weights, world settings."""
         return {
             "format": POLICY_FORMAT,
-            "build": dict(self.hparams.model),
+            "build": {**self.hparams.model, "cost_to_go": self.hparams.cost_to_go},
             "state_dict": {k: v.detach().cpu() for k, v in self.policy.state_dict().items()},
+            "execution": Execution.from_dict(self.hparams.execution).to_dict(),
             "world": {
                 "obs_radius": self.hparams.obs_radius,
                 "comm_radius": self.hparams.comm_radius,
+                "cost_to_go": self.hparams.cost_to_go,
             },
         }
 

@@ -30,11 +30,11 @@ log = logging.getLogger(__name__)
 CARD_METRICS = ("success_rate", "flowtime_increase", "flowtime_increase_all", "cases", "deadlocks")
 
 
-def zoo_name(model: dict) -> str:
-    """The shipped name of a model config: ``cnn_only``, ``gso_k3``, ``tokf_sage_k2`` ..."""
-    if model["graph"] == "none":
-        return "cnn_only"
-    return f"{model['graph']}_k{model['hops']}"
+def zoo_name(model: dict, world: dict | None = None) -> str:
+    """The shipped name of a model config: ``cnn_only``, ``gso_k3``, ``tokf_sage_k2`` ...;
+    ``_ctg`` added for a model that reads the cost-to-go channel."""
+    name = "cnn_only" if model["graph"] == "none" else f"{model['graph']}_k{model['hops']}"
+    return name + ("_ctg" if (world or {}).get("cost_to_go") else "")
 
 
 def machine_description() -> str:
@@ -119,7 +119,7 @@ def export_zoo(
     written = []
     for out_dir, run in runs.items():
         config = run["config"]
-        name = zoo_name(config["model"])
+        name = zoo_name(config["model"], config.get("world"))
         if names is not None and name not in names:
             continue
         if experiment is not None and config.get("experiment_name") != experiment:

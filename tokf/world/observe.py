@@ -12,17 +12,30 @@ import numpy as np
 
 from tokf.world.step import _batched
 
-OBSTACLE_CHANNEL, GOAL_CHANNEL, AGENT_CHANNEL = 0, 1, 2
+OBSTACLE_CHANNEL, GOAL_CHANNEL, AGENT_CHANNEL, COST_TO_GO_CHANNEL = 0, 1, 2, 3
+# The cost-to-go channel holds clip(d(cell) - d(own cell), -C, C) + C as uint8 (C below); a
+# blocked, unreachable or off-map cell reads 2C, "as far as it gets". A model decodes it to
+# [-1, 1] as (value - C) / C.
+COST_TO_GO_CLIP = 10
 
 
 def field_of_view(
-    obstacles: np.ndarray, positions: np.ndarray, goals: np.ndarray, obs_radius: int = 5
+    obstacles: np.ndarray,
+    positions: np.ndarray,
+    goals: np.ndarray,
+    obs_radius: int = 5,
+    distances: np.ndarray | None = None,
 ) -> np.ndarray:
     """The ``B x N x 3 x fov x fov`` uint8 observation, ``fov = 2 * obs_radius + 1``.
 
     Channel 0: obstacles, cells outside the map read as obstacles. Channel 1: the agent's own
     goal, or, when the goal lies outside the window, the border cell in the goal's direction
     (the goal's offset scaled onto the window's border). Channel 2: the other agents.
+
+    With ``distances`` (each agent's BFS distance field to its own goal, ``B x N x H x W`` or
+    ``1 x N x H x W`` shared by the batch, ``-1`` where unreachable: :func:`distance_fields`), a
+    fourth channel: the cost-to-go over the window relative to the agent's cell
+    (:data:`COST_TO_GO_CLIP`). Using it means each robot knows the static map.
     """
     positions = np.asarray(positions, dtype=np.int64)
     goals = np.asarray(goals, dtype=np.int64)
@@ -56,7 +69,28 @@ def field_of_view(
     goal_cell = np.rint(offset * scale).astype(np.int64) + radius
     agent_index = np.broadcast_to(np.arange(num_agents)[None, :], (batch, num_agents))
     observation[case_index, agent_index, GOAL_CHANNEL, goal_cell[..., 0], goal_cell[..., 1]] = 1
-    return observation
+    if distances is None:
+        return observation
+    return np.concatenate(
+        [observation, cost_to_go_window(distances, positions, radius)[:, :, None]], axis=2
+    )
+
+
+def cost_to_go_window(distances: np.ndarray, positions: np.ndarray, radius: int) -> np.ndarray:
+    """``B x N x fov x fov`` uint8: each agent's distance-to-goal over its window, relative to
+    its own cell, clipped to ``[-C, C]`` and shifted by ``C``; ``2C`` where blocked."""
+    batch, num_agents = positions.shape[:2]
+    distances = np.asarray(distances)
+    clip = COST_TO_GO_CLIP
+    padded = np.pad(
+        distances, ((0, 0), (0, 0), (radius, radius), (radius, radius)), constant_values=-1
+    )
+    windows = np.lib.stride_tricks.sliding_window_view(padded, (2 * radius + 1,) * 2, axis=(2, 3))
+    case = np.arange(batch)[:, None] if distances.shape[0] > 1 else np.zeros((batch, 1), int)
+    window = windows[case, np.arange(num_agents)[None], positions[..., 0], positions[..., 1]]
+    own = window[..., radius, radius][..., None, None]
+    relative = np.clip(window - own, -clip, clip) + clip
+    return np.where(window < 0, 2 * clip, relative).astype(np.uint8)
 
 
 @dataclass
