@@ -48,7 +48,6 @@ module:
   obs_radius: ${world.obs_radius}
   comm_radius: ${world.comm_radius}
   channels_last: true   # CPU convolution layout (same results, ~1.4x faster here)
-  cost_to_go: ${world.cost_to_go}
   execution: ${execution}
 
 # How the policy will be deployed: validation rollouts (which choose the best checkpoint) and

@@ -13,6 +13,7 @@ from tokf.report.results import METHODS
 SWEEPS = REPO / "sweeps"
 TRAINING = [
     "zoo",
+    "zoo_ctg",
     "fig7",
     "fig8",
     "table1",

@@ -19,3 +19,4 @@ head_hidden: []
 root_weight: true
 activate_last: false
 seed: ${seed}
+cost_to_go: ${world.cost_to_go}   # a 4th input channel, the cost-to-go (set by world.cost_to_go)

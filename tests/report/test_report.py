@@ -176,7 +176,8 @@ def test_build_report_writes_figures_tables_and_readme(eval_dir, tmp_path):
 def test_report_of_nothing_lists_what_is_missing(tmp_path):
     readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo", tmp_path / "r")
     text = readme.read_text()
-    assert "Figs 5, 6: no evaluation" in text and "Fig 9: no evaluation" in text and "Table 1: no TOKF training history" in text
+    assert "Figs 5, 6: no evaluation" in text and "Fig 9: no evaluation" in text
+    assert "Table 1: no TOKF training history" in text
 
 
 def test_ablation_runs_are_tabled_by_what_and_value(tmp_path):

@@ -126,3 +126,22 @@ def test_resume_auto_continues_only_where_a_last_checkpoint_exists(tmp_path):
     (tmp_path / "checkpoints" / "last.ckpt").write_bytes(b"")
     assert resume_path(tmp_path, "auto") == str(tmp_path / "checkpoints" / "last.ckpt")
     assert resume_path(tmp_path, False) is None
+
+
+def test_ctg_recipe_trains_a_cost_to_go_policy_deployed_with_sampled_pibt(smoke_data_dir, tmp_path):
+    out = tmp_path / "run"
+    result = run("tokf-train", "experiment=smoke", "recipe=ctg", "model=tokf_sage",
+                 "model.hops=2", "logger=csv", f"data_dir={smoke_data_dir}", f"out_dir={out}")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "cases added" in result.stderr  # DAgger labelled visited states
+    payload = read_policy_payload(out / "policy.pt")
+    assert payload["world"]["cost_to_go"] and payload["build"]["cost_to_go"]
+    assert payload["execution"]["shield"] == "pibt"
+    policy = load_policy(out / "policy.pt")
+    assert policy.cost_to_go and policy.model.encoder.in_channels == 4
+    assert policy.execution.action_selection == "sample" and policy.execution.shield == "pibt"
+    evaluation = tmp_path / "eval"
+    result = run("tokf-evaluate", f"policy={out / 'policy.pt'}", f"out_dir={evaluation}",
+                 f"instances={smoke_data_dir / 'test'}", "progress=false")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert json.loads((evaluation / "summary.json").read_text())["execution"]["shield"] == "pibt"

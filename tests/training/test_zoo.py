@@ -16,6 +16,7 @@ from tokf.training.zoo import single_run_command, zoo_name
 def test_zoo_names_and_single_run_commands():
     assert zoo_name({"graph": "none", "hops": 1}) == "cnn_only"
     assert zoo_name({"graph": "tokf_sage", "hops": 2}) == "tokf_sage_k2"
+    assert zoo_name({"graph": "sage", "hops": 3}, {"cost_to_go": True}) == "sage_k3_ctg"
     config = {"experiment_name": "cpu", "threads": 1}
     assert (
         single_run_command(config, ["model=gso", "model.hops=3"])

@@ -280,3 +280,27 @@ def test_permutation_equivariance() -> None:
     relabelled = {(relabel(s), relabel(t), dx, dy, w) for s, t, dx, dy, w in graph_edges(graph)}
     assert relabelled == graph_edges(graph_p)
     assert len(relabelled) > 0
+
+
+def test_cost_to_go_channel_is_the_relative_bfs_distance_over_the_window() -> None:
+    from tokf.world.grid import distance_fields
+    from tokf.world.observe import COST_TO_GO_CLIP
+
+    rows = [".....", ".@@@.", ".....", ".....", "....."]
+    obstacles = GridMap.from_rows(rows).obstacles[None]
+    positions, goals = np.array([[[2, 2]]]), np.array([[[0, 2]]])
+    distances = distance_fields(obstacles, goals)
+    view = field_of_view(obstacles, positions, goals, 2, distances)
+    assert view.shape == (1, 1, 4, 5, 5)
+    assert np.array_equal(view[:, :, :3], field_of_view(obstacles, positions, goals, 2))
+    relative = view[0, 0, 3].astype(int) - COST_TO_GO_CLIP
+    # From (2, 2), 6 steps from the goal: left and right shorten the path (5), down lengthens
+    # it (7); the wall above reads "as far as it gets".
+    assert relative[2, 1] == relative[2, 3] == -1 and relative[3, 2] == 1 and relative[2, 2] == 0
+    assert (relative[1, 1:4] == COST_TO_GO_CLIP).all()
+    # One distance field shared by a batch of steps gives the same windows as per-step copies.
+    steps = np.array([[[2, 2]], [[3, 1]]])
+    shared = field_of_view(obstacles[0], steps, np.broadcast_to(goals, steps.shape), 2, distances)
+    copied = field_of_view(obstacles[0], steps, np.broadcast_to(goals, steps.shape), 2,
+                           np.repeat(distances, 2, axis=0))
+    assert np.array_equal(shared, copied)

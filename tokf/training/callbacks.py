@@ -22,7 +22,7 @@ def _policy_of(module: LightningModule) -> LearnedPolicy:
         module.hparams.obs_radius,
         module.hparams.comm_radius,
         device=module.device,
-        cost_to_go=module.hparams.get("cost_to_go", False),
+        cost_to_go=module.cost_to_go,
         execution=Execution.from_dict(module.hparams.get("execution")),
     )
 

@@ -31,12 +31,12 @@ class ImitationModule(LightningModule):
         obs_radius: int = 5,
         comm_radius: float = 7.0,
         channels_last: bool = True,
-        cost_to_go: bool = False,
         execution: dict | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
-        self.policy = build_policy(**model, cost_to_go=cost_to_go)
+        self.policy = build_policy(**model)
+        self.cost_to_go = bool(model.get("cost_to_go", False))
         if channels_last:  # same numbers, a faster layout for CPU convolutions
             self.policy.encoder.use_channels_last()
 
@@ -89,13 +89,13 @@ class ImitationModule(LightningModule):
         """What :func:`tokf.load_policy` needs: build arguments, weights, world settings."""
         return {
             "format": POLICY_FORMAT,
-            "build": {**self.hparams.model, "cost_to_go": self.hparams.cost_to_go},
+            "build": dict(self.hparams.model),
             "state_dict": {k: v.detach().cpu() for k, v in self.policy.state_dict().items()},
             "execution": Execution.from_dict(self.hparams.execution).to_dict(),
             "world": {
                 "obs_radius": self.hparams.obs_radius,
                 "comm_radius": self.hparams.comm_radius,
-                "cost_to_go": self.hparams.cost_to_go,
+                "cost_to_go": self.cost_to_go,
             },
         }
 
