@@ -25,8 +25,6 @@ hydra:
   mode: MULTIRUN
   sweep:
     dir: outputs/hydra/fig5_6/${now:%Y-%m-%d_%H-%M-%S}
-  launcher:
-    n_jobs: 2
   sweeper:
     grid_params:
       # slowest first, so the two workers finish together

@@ -1,5 +1,6 @@
 # What every training sweep shares: tokf-train's config, the list sweeper (zipped lists beside
-# grids), and two 1-thread runs at a time with joblib. Swap the launcher for a cluster:
+# grids), and 1-thread runs side by side with joblib (its default n_jobs=-1: one per core, two
+# here; hydra.launcher.n_jobs=1 for one GPU). Swap the launcher for a cluster:
 #   ... hydra/launcher=submitit_slurm hydra.launcher.partition=gpu trainer=gpu
 defaults:
   - train
@@ -12,5 +13,3 @@ threads: 1   # two 1-thread runs side by side beat one 2-thread run on 2 cores (
 
 hydra:
   mode: MULTIRUN
-  launcher:
-    n_jobs: 2

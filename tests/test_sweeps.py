@@ -21,7 +21,7 @@ TRAINING = [
     "ablation_theta_init",
     "ablation_weighting",
 ]
-EVALUATION = ["fig5_6", "fig9", "table2"]
+EVALUATION = ["fig5_6", "fig9", "table2", "levers"]
 
 
 def composed(command: str, name: str) -> dict:
@@ -63,7 +63,12 @@ def test_evaluation_sweeps_name_known_methods_and_existing_splits(name):
     assert set(policies) <= set(METHODS)
     data = yaml.safe_load((REPO / "conf" / "data" / f"{job['eval_data']}.yaml").read_text())
     assert set(grid["split"].split(",")) <= set(data["splits"])
-    assert job["out_dir"].endswith("${policy}") and "${split}" in job["out_dir"]
+    assert "${policy}" in job["out_dir"] and "${split}" in job["out_dir"]
+    if "execution" in grid:  # one folder per execution too
+        assert "${hydra:runtime.choices.execution}" in job["out_dir"]
+        assert set(grid["execution"].split(",")) <= {
+            p.stem for p in (REPO / "conf" / "execution").glob("*.yaml")
+        }
 
 
 def test_the_demo_set_covers_the_figure_splits():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 
+import numpy as np
 import pytest
 import torch
 from support import REPO, run
@@ -145,3 +146,31 @@ def test_ctg_recipe_trains_a_cost_to_go_policy_deployed_with_sampled_pibt(smoke_
                  f"instances={smoke_data_dir / 'test'}", "progress=false")
     assert result.returncode == 0, result.stderr[-3000:]
     assert json.loads((evaluation / "summary.json").read_text())["execution"]["shield"] == "pibt"
+
+
+def test_ddp_on_cpu_trains_what_one_process_trains(smoke_data_dir, tmp_path):
+    # Lightning DDP, 2 processes over gloo: the same model as one process (names, shapes),
+    # loadable by tokf.load_policy, and one process writes the run's files.
+    runs = {}
+    for trainer in ("cpu", "ddp_cpu"):
+        out = tmp_path / trainer
+        result = run("tokf-train", "experiment=smoke", f"trainer={trainer}", "model=tokf_sage",
+                     "model.hops=2", "logger=csv", f"data_dir={smoke_data_dir}", f"out_dir={out}")
+        assert result.returncode == 0, result.stderr[-3000:]
+        runs[trainer] = read_policy_payload(out / "policy.pt")
+    assert result.stderr.count("policy -> ") == 1  # rank 0 only
+    single, ddp = runs["cpu"]["state_dict"], runs["ddp_cpu"]["state_dict"]
+    assert {k: v.shape for k, v in single.items()} == {k: v.shape for k, v in ddp.items()}
+    assert runs["cpu"]["build"] == runs["ddp_cpu"]["build"]
+    policy = load_policy(tmp_path / "ddp_cpu" / "policy.pt")
+    policy.reset(np.zeros((5, 5), dtype=bool), np.array([[0, 0], [4, 4]]))
+    actions = policy.act(np.array([[2, 2], [3, 3]]))
+    assert actions.shape == (2,) and set(actions.tolist()) <= set(range(5))
+
+
+def test_submitit_launcher_composes_a_slurm_training_sweep():
+    result = run("tokf-train", "--config-dir", str(REPO / "sweeps"), "--config-name", "zoo",
+                 "hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",
+                 "trainer=gpu", "--cfg", "hydra")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "SlurmLauncher" in result.stdout and "partition: gpu" in result.stdout

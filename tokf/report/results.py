@@ -37,9 +37,13 @@ METHODS: dict[str, Method] = {
     "gso_k3": Method("GNN-GSO (K=3)", "gso", 3),
     **{f"sage_k{k}": Method(f"GraphSAGE (K={k})", "sage", k) for k in (1, 2, 3)},
     **{f"tokf_sage_k{k}": Method(f"TOKF-GraphSAGE (K={k})", "tokf_sage", k) for k in (1, 2, 3)},
+    # The new planners (recipe=ctg): cost-to-go channel, sampled PIBT execution, DAgger.
+    "cnn_only_ctg": Method("CNN-only + cost-to-go", "baseline"),
+    "sage_k3_ctg": Method("GraphSAGE (K=3) + cost-to-go", "sage", 3),
+    "tokf_sage_k3_ctg": Method("TOKF-GraphSAGE (K=3) + cost-to-go", "tokf_sage", 3),
 }
 LEARNED = [name for name, m in METHODS.items() if m.family not in ("reference", "baseline")]
-LEARNED.insert(0, "cnn_only")
+LEARNED[:0] = ["cnn_only", "cnn_only_ctg"]
 THETA_TOWARDS = "theta/layer0/theta_towards"
 THETA_BACKWARDS = "theta/layer0/theta_backwards"
 

@@ -69,6 +69,8 @@ def fit(
         "final_metrics": metrics,
         "thetas": module.policy.thetas(),
     }
+    if not trainer.is_global_zero:  # DDP: one process writes the run's files
+        return summary
     save_policy_file(
         out_dir / "policy.pt",
         payload["build"],

@@ -1,0 +1,19 @@
+# The lever study (issue 9): TOKF K=3 and the new planners under every execution, beside PIBT,
+# at 10, 20 and 40 robots on 20x20 (gen_agents, 100 cases each). The training levers
+# (cost-to-go, DAgger) are the *_ctg models (recipe=ctg); the execution levers are the grid.
+#   tokf-evaluate --config-dir sweeps --config-name levers
+# Each job writes outputs/eval/levers/<split>/<policy>-<execution>/.
+defaults:
+  - fig5_6
+  - _self_
+
+out_dir: outputs/eval/levers/${split}/${policy}-${hydra:runtime.choices.execution}
+
+hydra:
+  sweep:
+    dir: outputs/hydra/levers/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    grid_params:
+      policy: tokf_sage_k3_ctg,sage_k3_ctg,cnn_only_ctg,tokf_sage_k3
+      execution: paper,sampled,pibt,sampled_pibt
+      split: agents_040,agents_020,agents_010
