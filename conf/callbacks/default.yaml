@@ -3,7 +3,7 @@ checkpoint:
   _target_: lightning.pytorch.callbacks.ModelCheckpoint
   dirpath: ${out_dir}/checkpoints
   filename: best
-  monitor: val/success_rate
+  monitor: val/score     # success rate, ties broken by flowtime increase (RolloutValidation)
   mode: max
   save_top_k: 1
   save_last: true

@@ -14,6 +14,7 @@ from tokf.rollout.policy import LearnedPolicy
 from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome
 
 log = logging.getLogger(__name__)
+SCORE_FLOWTIME_WEIGHT = 0.005  # val/score's tie-break: below one case in 100 of success rate
 
 
 def _policy_of(module: LightningModule) -> LearnedPolicy:
@@ -40,12 +41,15 @@ def _rollout(module: LightningModule, cases: list[EvalCase], seed: int) -> list[
 class RolloutValidation(Callback):
     """At every validation, roll the policy out on the first ``num_cases`` validation cases.
 
-    Logs ``val/success_rate`` and ``val/flowtime_increase`` (the paper's Fig 7 curves); the
-    best checkpoint is chosen by the success rate.
+    Logs ``val/success_rate`` and ``val/flowtime_increase`` (the paper's Fig 7 curves), and
+    ``val/score``, which chooses the best checkpoint: the success rate, ties broken by the
+    flowtime increase (``SR - 0.005 min(FI, 1)``: a difference in FI never outweighs one case
+    of 100 more solved, but among equal success rates the shorter paths win).
     """
 
     def __init__(self, num_cases: int = 100, seed: int = 0) -> None:
         self.num_cases, self.seed = num_cases, seed
+        self.scores: dict[int, tuple[float, float]] = {}  # epoch -> (val/score, success rate)
 
     def on_validation_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
         if trainer.sanity_checking:
@@ -55,7 +59,21 @@ class RolloutValidation(Callback):
         pl_module.log("val/success_rate", summary["success_rate"])
         increase = summary["flowtime_increase"]
         pl_module.log("val/flowtime_increase", float("nan") if increase is None else increase)
+        penalty = 1.0 if increase is None else min(max(increase, 0.0), 1.0)
         pl_module.log("val/deadlocks", float(summary["deadlocks"]))
+        score = summary["success_rate"] - SCORE_FLOWTIME_WEIGHT * penalty
+        pl_module.log("val/score", score)
+        self.scores[trainer.current_epoch] = (score, summary["success_rate"])
+
+    def best_success_rate(self) -> float | None:
+        """The success rate of the epoch with the best ``val/score``."""
+        return max(self.scores.values())[1] if self.scores else None
+
+    def state_dict(self) -> dict:  # kept in checkpoints, so a resumed run knows every epoch
+        return {"scores": {str(epoch): list(value) for epoch, value in self.scores.items()}}
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        self.scores = {int(e): tuple(v) for e, v in state_dict.get("scores", {}).items()}
 
 
 class OnlineExpert(Callback):

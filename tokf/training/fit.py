@@ -61,9 +61,10 @@ def fit(
     }
     summary = {
         "best_checkpoint": str(best) if best else None,
-        "best_val_success_rate": float(checkpoint.best_model_score)
+        "best_val_score": float(checkpoint.best_model_score)
         if checkpoint and checkpoint.best_model_score is not None
         else None,
+        "best_val_success_rate": _best_success_rate(trainer),
         "epochs": trainer.current_epoch,
         "train_time_s": round(time.perf_counter() - started, 1),
         "final_metrics": metrics,
@@ -87,3 +88,13 @@ def fit(
         out_dir / "policy.pt",
     )
     return summary
+
+
+def _best_success_rate(trainer: Trainer) -> float | None:
+    """The validation success rate of the checkpoint chosen by ``val/score``."""
+    from tokf.training.callbacks import RolloutValidation
+
+    for callback in trainer.callbacks:
+        if isinstance(callback, RolloutValidation):
+            return callback.best_success_rate()
+    return None
