@@ -6,8 +6,16 @@ checkpoint:
   monitor: val/score     # success rate, ties broken by flowtime increase (RolloutValidation)
   mode: max
   save_top_k: 1
-  save_last: true
+  save_last: false       # Lightning writes last.ckpt only when the best changes: see below
   auto_insert_metric_name: false
+# The newest epoch, always (what resume=true / auto continues from). A second checkpoint
+# callback without a monitor, because save_last copies only when the monitored best improves.
+last_checkpoint:
+  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  dirpath: ${out_dir}/checkpoints
+  filename: last
+  save_top_k: 1
+  enable_version_counter: false
 rollout_validation:
   _target_: tokf.training.callbacks.RolloutValidation
   num_cases: 100

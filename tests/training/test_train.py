@@ -76,6 +76,9 @@ def test_resume_continues_from_last_checkpoint(smoke_data_dir, tmp_path):
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert "Restored all states" in resumed.stderr
     assert json.loads((out / "run.json").read_text())["epochs"] == 2
+    # last.ckpt is the newest epoch even when the best one did not change
+    last = torch.load(out / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert last["epoch"] == 1
     policy = load_policy(out / "policy.pt")
     assert sum(p.numel() for p in policy.model.parameters()) > 0
 
