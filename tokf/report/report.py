@@ -172,8 +172,9 @@ def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
             continue
         rows = pd.concat(frames).drop_duplicates(subset=["method", "num_agents"])
         table = rows.pivot(index="method", columns="num_agents", values="CSR")
-        ours = [m for m in table.index if m not in ("LaCAM", "SCRIMP", "DCC", "MAMBA")]
-        table = table.loc[ours + [m for m in table.index if m not in ours]]
+        published = ["LaCAM", "SCRIMP", "DCC", "MAMBA"]
+        ours = [m for m in table.index if m not in published]
+        table = table.loc[ours + [m for m in published if m in table.index]]
         tables.append(
             f"### {suite_dir.name}: CSR\n\n"
             + _write_table(table, out_dir, f"{suite_dir.name}_csr", ".3f")
