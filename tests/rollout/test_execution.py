@@ -144,3 +144,19 @@ def test_horizons_of_both_protocols() -> None:
     assert horizon(12, 20, "li") == 3 * 13
     with pytest.raises(ValueError, match="protocol"):
         horizon(12, 10, "lee")
+
+
+@pytest.mark.parametrize("name", ["pibt", "tokf_sage_k3"])
+def test_dropping_finished_cases_changes_no_outcome(name, monkeypatch) -> None:
+    maps, starts, goals = random_cases(batch=6, num_agents=8, size=12, seed=4)
+    horizons = np.array([5, 40, 40, 12, 40, 40])  # some cases stop early: they get dropped
+    policy = load_policy(name, action_selection="sample", shield="pibt")
+    calls, keep = [], type(policy).keep
+    monkeypatch.setattr(type(policy), "keep", lambda self, c: calls.append(len(c)) or keep(self, c))
+    dropped = rollout(policy, maps, starts, goals, horizons)
+    assert calls and calls[0] < 6  # the policy was shrunk
+    monkeypatch.setattr(type(policy), "keep", lambda self, cases: False)
+    kept = rollout(policy, maps, starts, goals, horizons)
+    for a, b in zip(dropped, kept):
+        assert a.steps == b.steps and a.shielded_moves == b.shielded_moves
+        assert all(np.array_equal(p, q) for p, q in zip(a.paths, b.paths))

@@ -35,6 +35,11 @@ class BatchAxisPolicy:
         actions = self._act(positions[None] if self._single else positions)
         return actions[0] if self._single else actions
 
+    def keep(self, cases: np.ndarray) -> bool:
+        """Go on with the given cases of the batch only (in that order), dropping finished ones
+        so they cost nothing; False where a policy cannot (the caller then keeps the batch)."""
+        return False
+
     def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         raise NotImplementedError
 

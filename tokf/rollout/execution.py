@@ -88,6 +88,18 @@ class ScoredPolicy(BatchAxisPolicy):
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
 
+    def keep(self, cases: np.ndarray) -> bool:
+        cases = np.asarray(cases, dtype=np.int64)
+        self.obstacles, self.goals = self.obstacles[cases], self.goals[cases]
+        self._rngs = [self._rngs[case] for case in cases]
+        if self.execution.shield == "pibt":
+            self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
+        self._keep(cases)
+        return True
+
+    def _keep(self, cases: np.ndarray) -> None:
+        """Subset what ``_prepare`` computed per case (nothing by default)."""
+
     def _act(self, positions: np.ndarray) -> np.ndarray:
         scores = np.asarray(self._scores(positions), dtype=np.float64)
         execution = self.execution

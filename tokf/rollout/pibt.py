@@ -30,6 +30,9 @@ class PibtPolicy(ScoredPolicy):
         padded[..., 1:-1, 1:-1] = np.where(field < 0, _FAR, field)
         self._padded = padded
 
+    def _keep(self, cases: np.ndarray) -> None:
+        self._padded = self._padded[cases]
+
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]
         target = positions[..., None, :] + ACTIONS + 1  # B x N x 5 x 2, in padded coordinates

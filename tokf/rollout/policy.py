@@ -57,6 +57,10 @@ class LearnedPolicy(ScoredPolicy):
         # cost-to-go channel reads each agent's distance field, computed once here.
         self._distances = distance_fields(obstacles, goals) if self.cost_to_go else None
 
+    def _keep(self, cases: np.ndarray) -> None:
+        if self._distances is not None:
+            self._distances = self._distances[cases]
+
     @torch.inference_mode()
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]

@@ -58,9 +58,10 @@ def rollout(
     A case succeeds when all its agents stand on their goals at once (SPEC §5), or with
     ``latched`` (Li et al.'s protocol) once every agent has stood on its goal at some step.
     Both successes are measured in every case either way. Every step is one forward pass of
-    the policy over all agents of all unfinished cases. Finished cases idle (their agents stay
-    put) until the whole batch is done. Moves a policy's own shield (PIBT) changed count as
-    shielded, beside those the world's shield overrides.
+    the policy over all agents of all unfinished cases: finished cases idle (their agents stay
+    put) until the whole batch is done, and a policy that can (``keep``) drops them, so they
+    cost nothing. Moves a policy's own shield (PIBT) changed count as shielded, beside those
+    the world's shield overrides.
     """
     starts = np.asarray(starts, dtype=np.int64)
     goals = np.asarray(goals, dtype=np.int64)
@@ -71,6 +72,7 @@ def rollout(
     end = np.full(batch, -1, dtype=np.int64)
     reached = np.zeros(goals.shape[:2], dtype=bool)
     policy_overridden = np.zeros(goals.shape[:2], dtype=np.int64)
+    acting = np.arange(batch)  # the cases the policy holds, in its order
     started = time.perf_counter()
     horizon = int(max_steps.max())
     for t in tqdm(range(horizon + 1), disable=not progress, desc="rollout", leave=False):
@@ -81,11 +83,13 @@ def rollout(
         end[finishing] = t
         if (end >= 0).all():
             break
-        actions = np.asarray(policy.act(simulator.positions), dtype=np.int64)
         running = end < 0
+        acting = compact_batch(policy, acting, running)
+        actions = np.full(goals.shape[:2], IDLE, dtype=np.int64)
+        actions[acting] = policy.act(simulator.positions[acting])
         overridden = getattr(policy, "overridden", None)
         if overridden is not None:
-            policy_overridden += overridden & running[:, None]
+            policy_overridden[acting] += overridden & running[acting][:, None]
         actions[~running] = IDLE
         simulator.step(actions)
     runtime = (time.perf_counter() - started) / batch
@@ -117,3 +121,12 @@ def rollout(
             )
         )
     return outcomes
+
+
+def compact_batch(policy: BatchPolicy, acting: np.ndarray, running: np.ndarray) -> np.ndarray:
+    """The cases the policy acts on from now: ``acting`` less the finished ones, if the policy
+    can drop them (``keep``); else ``acting`` as it is."""
+    still = running[acting]
+    if still.all() or not hasattr(policy, "keep"):
+        return acting
+    return acting[still] if policy.keep(np.flatnonzero(still)) else acting

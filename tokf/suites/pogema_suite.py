@@ -47,7 +47,7 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
-from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome
+from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome, compact_batch
 from tokf.suites import suite_from_config
 from tokf.world import IDLE, arrival_times, shield
 from tokf.world.grid import parse_rows
@@ -250,14 +250,17 @@ def run_team(
     end = np.full(batch, limit, dtype=np.int64)
     reported: list[dict | None] = [None] * batch
     started = time.perf_counter()
+    acting = np.arange(batch)  # the episodes the policy holds (finished ones are dropped)
     for t in range(limit):
-        wanted = np.asarray(policy.act(positions), dtype=np.int64)
+        acting = compact_batch(policy, acting, ~done)
+        wanted = np.full((batch, num_agents), IDLE, dtype=np.int64)
+        wanted[acting] = policy.act(positions[acting])
         overridden = getattr(policy, "overridden", None)
         wanted[done] = IDLE
         step = shield(obstacles, positions, wanted, rng)
         shielded += step.shielded & ~done[:, None]
         if overridden is not None:
-            shielded += overridden & ~done[:, None]
+            shielded[acting] += overridden & ~done[acting][:, None]
         answer = process.request({"op": "step", "actions": TO_POGEMA[step.actions].tolist()})
         moved = np.array(answer["positions"], dtype=np.int64)
         mismatch = ~done & (moved != step.positions).any(-1).any(-1)
