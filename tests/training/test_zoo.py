@@ -25,6 +25,10 @@ def test_zoo_names_and_single_run_commands():
     assert single_run_command(config, ["experiment=paper", "threads=2"]) == (
         "tokf-train experiment=paper threads=2"
     )
+    ctg = {**config, "recipe_suffix": "-ctg"}
+    assert single_run_command(ctg, ["model=sage"]) == (
+        "tokf-train experiment=cpu recipe=ctg model=sage threads=1"
+    )
 
 
 @pytest.fixture(scope="module")

@@ -55,6 +55,9 @@ def single_run_command(config: dict, overrides: list[str]) -> str:
     """The one ``tokf-train`` command that repeats a run, sweep or not."""
     keys = {override.split("=", 1)[0].lstrip("+~") for override in overrides}
     command = [f"experiment={config['experiment_name']}"] if "experiment" not in keys else []
+    recipe = str(config.get("recipe_suffix") or "").lstrip("-")  # conf/recipe/<name>.yaml
+    if recipe and "recipe" not in keys:
+        command.append(f"recipe={recipe}")
     # overrides.yaml escapes interpolation braces ($\{...\}); a command line does not.
     command += [
         o.replace("\\{", "{").replace("\\}", "}") for o in overrides if not o.startswith("hydra")
@@ -182,8 +185,9 @@ def write_index(zoo_dir: str | Path) -> Path:
         "config and command that trained it, its per-epoch history and its test metrics. "
         "Written by `tokf-zoo`.",
         "",
-        "| name | test SR | test FI | test cases | epochs | best val SR | train time | command |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| name | execution | test SR | test FI | test cases | epochs | best val SR | train time "
+        "| command |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
 
     def number(value, digits=3):
@@ -192,8 +196,11 @@ def write_index(zoo_dir: str | Path) -> Path:
     cards = list(load_cards(zoo_dir).values())
     for card in cards:
         test, training = card.get("test", {}), card["training"]
+        execution = card.get("config", {}).get("execution") or {}
         lines.append(
-            f"| `{card['name']}` | {number(test.get('success_rate'))} "
+            f"| `{card['name']}` "
+            f"| {execution.get('action_selection', 'argmax')}, {execution.get('shield', 'naive')} "
+            f"| {number(test.get('success_rate'))} "
             f"| {number(test.get('flowtime_increase'))} | {test.get('cases', '–')} "
             f"| {training.get('epochs')} | {number(training.get('best_val_success_rate'), 2)} "
             f"| {training.get('train_time_s', 0) / 60:.0f} min | `{card['command']}` |"
