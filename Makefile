@@ -21,12 +21,13 @@ POGEMA_VENV ?= outputs/venv-pogema
 pogema: install
 	$(BIN)/python -m tokf.suites.pogema_suite setup --venv $(POGEMA_VENV)
 
-# The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA and
-# the expert evaluated on it, the comparison table, Figs 5-6 and 9, one animation, the report.
+# The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA, PIBT
+# and the expert evaluated on it, the comparison table, Figs 5-6, an animation of the best
+# planner (cnn_only_ctg at this scale), the report.
 demo: install
 	$(BIN)/tokf-generate data=demo
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo
-	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/tokf_sage_k3 \
+	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/cnn_only_ctg \
 		out_file=outputs/report/animation.gif
 	$(BIN)/tokf-report agents_data=demo
 
@@ -39,6 +40,10 @@ reproduce: install
 	$(BIN)/tokf-train --config-dir sweeps --config-name zoo experiment=$(EXPERIMENT) $(TRAIN_ARGS)
 	$(BIN)/tokf-zoo out_dir=outputs/zoo-$(EXPERIMENT) experiment_name=$(EXPERIMENT) \
 		test_instances=outputs/data/$(EXPERIMENT)/test eval_dir=outputs/eval/$(EXPERIMENT)-test
+	$(BIN)/tokf-train --config-dir sweeps --config-name zoo_ctg experiment=$(EXPERIMENT) $(TRAIN_ARGS)
+	$(BIN)/tokf-zoo 'jobs=outputs/hydra/zoo_ctg/*/*' out_dir=outputs/zoo-$(EXPERIMENT) \
+		experiment_name=$(EXPERIMENT) test_instances=outputs/data/$(EXPERIMENT)/test \
+		eval_dir=outputs/eval/$(EXPERIMENT)-test
 	for sweep in ablation_num_samples ablation_theta_init ablation_weighting; do \
 		$(BIN)/tokf-train --config-dir sweeps --config-name $$sweep experiment=$(EXPERIMENT) \
 			$(TRAIN_ARGS) || exit 1; done
@@ -46,7 +51,7 @@ reproduce: install
 	$(BIN)/tokf-generate data=gen_size
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 zoo=outputs/zoo-$(EXPERIMENT)
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name table2 zoo=outputs/zoo-$(EXPERIMENT)
-	$(BIN)/tokf-animate eval_dir=outputs/eval/gen_agents/agents_040/tokf_sage_k3 \
+	$(BIN)/tokf-animate eval_dir=outputs/eval/gen_agents/agents_040/cnn_only_ctg \
 		out_file=outputs/report/animation.gif
 	$(BIN)/tokf-report zoo_dir=outputs/zoo-$(EXPERIMENT) experiment_name=$(EXPERIMENT)
 
