@@ -118,7 +118,9 @@ def rollout_throughput(
     )
     rollout(*arguments[:4], np.full(num_cases, 2))  # warm-up
     seconds = _timed(lambda: rollout(*arguments), 3)
-    return num_agents * num_cases * steps / seconds
+    # Agent-steps actually taken: a case that succeeds early stops (and leaves the batch).
+    taken = sum(outcome.steps for outcome in rollout(*arguments)) * num_agents
+    return taken / seconds
 
 
 def _peak_rss_mb() -> float:
