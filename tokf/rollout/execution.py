@@ -22,7 +22,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
-from tokf.world.pibt import initial_priorities, pibt_moves, update_priorities, valid_targets
+from tokf.world.grid import valid_targets
+from tokf.world.pibt import initial_priorities, pibt_moves, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
 SHIELDS = ("naive", "pibt")

@@ -55,8 +55,8 @@ from itertools import combinations
 
 import numpy as np
 
-from tokf.rollout.base import BatchAxisPolicy, case_key
-from tokf.world.grid import ACTIONS, IDLE, distance_fields
+from tokf.rollout.base import BatchAxisPolicy, case_rngs
+from tokf.world.grid import ACTIONS, IDLE, padded_distance_fields, valid_targets
 
 EPSILON = 1e-9  # slack of the feasibility tests: candidates come from 2x2/3x3 solves
 _FAR = np.iinfo(np.int32).max  # BFS distance of blocked / unreachable / off-map cells
@@ -316,9 +316,7 @@ class OrcaPolicy(BatchAxisPolicy):
         batch, num_agents = goals.shape[:2]
         height, width = self.obstacles.shape[1:]
         # Each agent's next move from every cell, once: the per-step cost is then one lookup.
-        padded = np.full((batch, num_agents, height + 2, width + 2), _FAR, dtype=np.int64)
-        field = distance_fields(self.obstacles, goals)
-        padded[..., 1:-1, 1:-1] = np.where(field < 0, _FAR, field)
+        padded = padded_distance_fields(self.obstacles, goals, _FAR)
         here = padded[..., 1:-1, 1:-1]
         around = np.stack(
             [
@@ -329,10 +327,7 @@ class OrcaPolicy(BatchAxisPolicy):
         best = around.argmin(0)  # first minimum: ties go in ACTIONS order
         closer = np.take_along_axis(around, best[None], 0)[0] < here
         self._next_action = np.where(closer & (here > 0) & (here < _FAR), best, IDLE)
-        self._rngs = [
-            np.random.default_rng([self.seed, *case_key(self.obstacles[case], goals[case])])
-            for case in range(batch)
-        ]
+        self._rngs = case_rngs(self.seed, self.obstacles, goals)
         self._velocity = np.zeros((batch, num_agents, 2))
         self._previous: np.ndarray | None = None
 
@@ -405,12 +400,7 @@ class OrcaPolicy(BatchAxisPolicy):
 
     def discretize(self, positions: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """The nearest action to each velocity among those that keep off obstacles and the edge."""
-        height, width = self.obstacles.shape[1:]
-        target = positions[..., None, :] + ACTIONS  # B x N x 5 x 2
-        rows, cols = target[..., 0], target[..., 1]
-        on_map = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
-        case = np.arange(positions.shape[0])[:, None, None]
-        free = on_map & ~self.obstacles[case, rows.clip(0, height - 1), cols.clip(0, width - 1)]
+        free = valid_targets(self.obstacles, positions)
         gap = ((velocity[..., None, :] - ACTIONS) ** 2).sum(-1)
         return np.where(free, gap, np.inf).argmin(-1)  # staying is always free
 

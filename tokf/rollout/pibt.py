@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from tokf.rollout.execution import Execution, ScoredPolicy
-from tokf.world.grid import ACTIONS, distance_fields
+from tokf.world.grid import ACTIONS, padded_distance_fields
 
 _FAR = 1 << 30  # the distance of a blocked or off-map cell: ranked last
 
@@ -24,11 +24,7 @@ class PibtPolicy(ScoredPolicy):
         self.name = "pibt"
 
     def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        field = distance_fields(obstacles, goals)
-        height, width = obstacles.shape[1:]
-        padded = np.full((*field.shape[:2], height + 2, width + 2), _FAR, dtype=np.int64)
-        padded[..., 1:-1, 1:-1] = np.where(field < 0, _FAR, field)
-        self._padded = padded
+        self._padded = padded_distance_fields(obstacles, goals, _FAR)
 
     def _keep(self, cases: np.ndarray) -> None:
         self._padded = self._padded[cases]

@@ -94,33 +94,42 @@ def rollout(
         simulator.step(actions)
     runtime = (time.perf_counter() - started) / batch
     trajectory = simulator.trajectory()  # T x B x N x 2
-    outcomes = []
-    for case in range(batch):
-        steps = int(end[case])
-        positions = trajectory[: steps + 1, case]
-        arrived = arrival_times(positions, goals[case])
-        on_goal = arrived >= 0
-        first = first_arrival_times(positions, goals[case])
-        success = bool(on_goal.all())
-        flowtime = int(np.where(on_goal, arrived, max_steps[case]).sum())
-        moved = np.abs(np.diff(positions[-DEADLOCK_WINDOW - 1 :], axis=0)).sum()
-        outcomes.append(
-            CaseOutcome(
-                success=success,
-                steps=steps,
-                flowtime=flowtime,
-                agents_on_goal=int(on_goal.sum()),
-                shielded_moves=int(
-                    simulator.shielded_moves[case].sum() + policy_overridden[case].sum()
-                ),
-                deadlock=not success and steps >= DEADLOCK_WINDOW and moved == 0,
-                paths=[positions[:, agent] for agent in range(positions.shape[1])],
-                runtime_s=runtime,
-                success_latched=bool((first >= 0).all()),
-                flowtime_latched=int(np.where(first >= 0, first, max_steps[case]).sum()),
-            )
+    shielded = simulator.shielded_moves.sum(1) + policy_overridden.sum(1)
+    return [
+        case_outcome(
+            trajectory[: end[case] + 1, case],
+            goals[case],
+            int(max_steps[case]),
+            int(shielded[case]),
+            runtime,
         )
-    return outcomes
+        for case in range(batch)
+    ]
+
+
+def case_outcome(
+    positions: np.ndarray, goals: np.ndarray, max_steps: int, shielded_moves: int, runtime_s: float
+) -> CaseOutcome:
+    """The outcome of one case from its trajectory (``T+1 x N x 2``, ending where the episode
+    ended); agents off their goal at the end are charged ``max_steps``."""
+    arrived = arrival_times(positions, goals)
+    on_goal = arrived >= 0
+    first = first_arrival_times(positions, goals)
+    success = bool(on_goal.all())
+    steps = len(positions) - 1
+    moved = np.abs(np.diff(positions[-DEADLOCK_WINDOW - 1 :], axis=0)).sum()
+    return CaseOutcome(
+        success=success,
+        steps=steps,
+        flowtime=int(np.where(on_goal, arrived, max_steps).sum()),
+        agents_on_goal=int(on_goal.sum()),
+        shielded_moves=shielded_moves,
+        deadlock=not success and steps >= DEADLOCK_WINDOW and moved == 0,
+        paths=[positions[:, agent] for agent in range(positions.shape[1])],
+        runtime_s=runtime_s,
+        success_latched=bool((first >= 0).all()),
+        flowtime_latched=int(np.where(first >= 0, first, max_steps).sum()),
+    )
 
 
 def compact_batch(policy: BatchPolicy, acting: np.ndarray, running: np.ndarray) -> np.ndarray:

@@ -47,11 +47,10 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
-from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome, compact_batch
+from tokf.rollout.rollout import CaseOutcome, case_outcome, compact_batch
 from tokf.suites import suite_from_config
-from tokf.world import IDLE, arrival_times, shield
+from tokf.world import IDLE, shield
 from tokf.world.grid import parse_rows
-from tokf.world.paths import first_arrival_times
 
 log = logging.getLogger(__name__)
 
@@ -284,22 +283,7 @@ def run_team(
     for index, episode in enumerate(episodes):
         path = trajectory[: end[index] + 1, index]
         goal = goals[index]
-        arrived = arrival_times(path, goal)
-        first = first_arrival_times(path, goal)
-        on_goal = arrived >= 0
-        moved = np.abs(np.diff(path[-DEADLOCK_WINDOW - 1 :], axis=0)).sum()
-        outcome = CaseOutcome(
-            success=bool(on_goal.all()),
-            steps=int(end[index]),
-            flowtime=int(np.where(on_goal, arrived, limit).sum()),
-            agents_on_goal=int(on_goal.sum()),
-            shielded_moves=int(shielded[index].sum()),
-            deadlock=not on_goal.all() and end[index] >= DEADLOCK_WINDOW and moved == 0,
-            paths=[path[:, agent] for agent in range(num_agents)],
-            runtime_s=runtime,
-            success_latched=bool((first >= 0).all()),
-            flowtime_latched=int(np.where(first >= 0, first, limit).sum()),
-        )
+        outcome = case_outcome(path, goal, limit, int(shielded[index].sum()), runtime)
         results.append(
             EpisodeResult(
                 episode=episode,

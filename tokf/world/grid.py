@@ -318,3 +318,23 @@ def distance_fields(obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
         frontier = wave & free & ~reached
         reached |= frontier
     return dist
+
+
+def padded_distance_fields(obstacles: np.ndarray, goals: np.ndarray, far: int) -> np.ndarray:
+    """:func:`distance_fields` with a one-cell border, ``B x N x (H+2) x (W+2)``: blocked,
+    unreachable and off-map cells read ``far``, so the five moves of any free cell are plain
+    lookups at ``position + ACTIONS + 1``."""
+    field = distance_fields(obstacles, goals)
+    padded = np.full((*field.shape[:2], field.shape[2] + 2, field.shape[3] + 2), far, np.int64)
+    padded[..., 1:-1, 1:-1] = np.where(field < 0, far, field)
+    return padded
+
+
+def valid_targets(obstacles: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """``B x N x 5`` bool: which actions stay on the map and off obstacles."""
+    height, width = obstacles.shape[1:]
+    target = positions[..., None, :] + ACTIONS  # B x N x 5 x 2
+    rows, cols = target[..., 0], target[..., 1]
+    on_map = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+    case = np.arange(positions.shape[0])[:, None, None]
+    return on_map & ~obstacles[case, rows.clip(0, height - 1), cols.clip(0, width - 1)]

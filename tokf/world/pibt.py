@@ -31,7 +31,7 @@ import sys
 
 import numpy as np
 
-from tokf.world.grid import ACTIONS, IDLE
+from tokf.world.grid import ACTIONS, IDLE, valid_targets
 
 
 def initial_priorities(num_agents: int, rngs: list[np.random.Generator]) -> np.ndarray:
@@ -44,16 +44,6 @@ def update_priorities(
 ) -> np.ndarray:
     """One step of the priority clock: +1 off the goal, back to ``epsilon`` on it."""
     return np.where(on_goal, epsilon, priorities + 1.0)
-
-
-def valid_targets(obstacles: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """``B x N x 5`` bool: which actions stay on the map and off obstacles."""
-    height, width = obstacles.shape[1:]
-    target = positions[..., None, :] + ACTIONS  # B x N x 5 x 2
-    rows, cols = target[..., 0], target[..., 1]
-    on_map = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
-    case = np.arange(positions.shape[0])[:, None, None]
-    return on_map & ~obstacles[case, rows.clip(0, height - 1), cols.clip(0, width - 1)]
 
 
 def pibt_moves(
