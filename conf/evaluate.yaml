@@ -24,8 +24,9 @@ progress: true
 threads: null         # torch intra-op threads; null: torch's default (every core)
 zoo: null             # a folder of <name>.pt looked up before the shipped tokf/zoo
 expert:               # for .scen files: the reference T* and FT*
-  solver: cbs
+  solver: cbs         # cbs | ecbs | lacam
   time_limit: 30
+  fallback: null      # tried where solver gives up: ecbs, or lacam for hundreds of robots
 shared_dir: ../shared # the public data beside the checkout (POGEMA suites, MovingAI maps)
 scen: null            # suite=movingai: a glob of .scen files (default: the suite's)
 map: null             # suite=movingai: a .map replacing the one each scenario names

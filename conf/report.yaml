@@ -7,6 +7,7 @@ zoo_dir: tokf/zoo              # model cards (training time, test metrics) when 
 agents_data: gen_agents        # Figs 5-6: 20x20 throughout (a density stress test), protocol tokf
 li_data: li_agents             # Fig 9: Li et al.'s sets (the map grows with the team), protocol li
 size_data: gen_size            # the evaluation set of Table 2
+scale_data: scale              # the many-robots table (sweeps/scale.yaml)
 experiment_name: cpu           # which training runs (<experiment>-...) Figs 7-8 and Table 1 use
 out_dir: outputs/report
 

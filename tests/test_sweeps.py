@@ -21,7 +21,7 @@ TRAINING = [
     "ablation_theta_init",
     "ablation_weighting",
 ]
-EVALUATION = ["fig5_6", "fig9", "table2", "levers"]
+EVALUATION = ["fig5_6", "fig9", "table2", "levers", "scale"]
 
 
 def composed(command: str, name: str) -> dict:

@@ -207,6 +207,7 @@ def evaluate(cfg: DictConfig) -> None:
         device=cfg.device,
         expert_solver=cfg.expert.solver,
         expert_time_limit=cfg.expert.time_limit,
+        expert_fallback=cfg.expert.get("fallback"),
         progress=cfg.progress,
         eval_sampling=cfg.sampling,
         zoo_dir=cfg.zoo,
@@ -242,6 +243,7 @@ def report(cfg: DictConfig) -> None:
         experiment=cfg.experiment_name,
         machine=machine_description(),
         li_data=cfg.li_data,
+        scale_data=cfg.get("scale_data", "scale"),
     )
     log.info("report written: %s", readme)
 
@@ -281,3 +283,13 @@ def zoo(cfg: DictConfig) -> None:
         experiment=cfg.experiment_name,
     )
     log.info("%d models written to %s", len(written), cfg.out_dir)
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="export", version_base="1.3")
+@_user_errors
+def export(cfg: DictConfig) -> None:
+    """``tokf-export``: a policy as a TorchScript or ONNX file of one robot's decision."""
+    from tokf.deploy import export_policy
+
+    card = export_policy(cfg.policy, cfg.format, cfg.out_dir, seed=cfg.seed)
+    print(json.dumps(card["check"]))

@@ -62,7 +62,7 @@ def test_configs_compose_into_valid_specs():
         ({"splits": {"train": {"num_map": 3}}}, "split 'train' has unknown keys ['num_map']"),
         ({"splits": {"train": {}}}, "split 'train' has no num_maps"),
         ({"num_agents": 300}, "do not fit"),
-        ({"solver": {"name": "astar"}}, "solver.name must be cbs or ecbs"),
+        ({"solver": {"name": "astar"}}, "solver.name must be cbs, ecbs or lacam"),
     ],
 )
 def test_bad_configs_name_the_problem(change, message):

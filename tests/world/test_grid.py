@@ -256,3 +256,33 @@ def test_largest_component_tie_goes_to_the_first_in_row_order() -> None:
     expected = np.zeros((4, 5), dtype=bool)
     expected[0:2, 0:2] = True  # the top-left and top-right components both have 4 cells
     assert np.array_equal(mask, expected)
+
+
+def test_distance_fields_match_single_bfs_with_any_border() -> None:
+    from tokf.world.grid import distance_field, distance_fields, shortest_path_lengths
+    from tokf.world.instance import sample_instance
+
+    rng = np.random.default_rng(5)
+    grids = [GridMap.random(9, 13, 0.25, rng) for _ in range(3)]
+    obstacles = np.stack([g.obstacles for g in grids])
+    instances = [sample_instance(g, 6, rng) for g in grids]
+    goals = np.stack([i.goals for i in instances])
+    fields = distance_fields(obstacles, goals)
+    assert fields.shape == (3, 6, 9, 13)
+    for case, grid in enumerate(grids):
+        for agent in range(6):
+            expected = distance_field(grid.obstacles, tuple(goals[case, agent]))
+            assert np.array_equal(fields[case, agent], expected)
+        lengths = shortest_path_lengths(grid.obstacles, instances[case].starts, goals[case])
+        assert np.array_equal(lengths, instances[case].lower_bounds())
+    for pad, far in ((1, 99), (3, -1)):
+        padded = distance_fields(obstacles, goals, pad=pad, far=far)
+        assert padded.shape == (3, 6, 9 + 2 * pad, 13 + 2 * pad)
+        inner = padded[..., pad:-pad, pad:-pad]
+        assert np.array_equal(inner, np.where(fields < 0, far, fields))
+        border = np.ones(padded.shape[-2:], bool)
+        border[pad:-pad, pad:-pad] = False
+        assert (padded[..., border] == far).all()
+    # A goal on an obstacle (never from an instance) reaches nothing.
+    blocked = np.argwhere(obstacles[0])[0]
+    assert (distance_fields(obstacles[:1], blocked[None, None]) == -1).all()

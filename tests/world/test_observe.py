@@ -298,6 +298,9 @@ def test_cost_to_go_channel_is_the_relative_bfs_distance_over_the_window() -> No
     # it (7); the wall above reads "as far as it gets".
     assert relative[2, 1] == relative[2, 3] == -1 and relative[3, 2] == 1 and relative[2, 2] == 0
     assert (relative[1, 1:4] == COST_TO_GO_CLIP).all()
+    # Fields padded once for the window (what a rollout keeps) give the same observation.
+    padded = distance_fields(obstacles, goals, pad=2)
+    assert np.array_equal(field_of_view(obstacles, positions, goals, 2, padded), view)
     # One distance field shared by a batch of steps gives the same windows as per-step copies.
     steps = np.array([[[2, 2]], [[3, 1]]])
     shared = field_of_view(obstacles[0], steps, np.broadcast_to(goals, steps.shape), 2, distances)

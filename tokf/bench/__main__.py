@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m tokf.bench world|expert|data|train|rollout [options]``.
+"""Benchmarks: ``python -m tokf.bench SUITE [options]``, SUITE one of :data:`SUITES`.
 
 They print medians and ratios measured side by side in one run; none of them is a test.
 """
@@ -9,7 +9,7 @@ import importlib
 import logging
 import sys
 
-SUITES = ("world", "expert", "data", "train", "rollout")
+SUITES = ("world", "expert", "lacam", "data", "train", "rollout", "scale", "onboard")
 
 
 def main() -> None:

@@ -32,7 +32,7 @@ from tokf.world.paths import pad_paths
 
 log = logging.getLogger(__name__)
 
-SOLVER_CODES = {"cbs": 0, "ecbs": 1}
+SOLVER_CODES = {"cbs": 0, "ecbs": 1, "lacam": 2}
 MANIFEST = "manifest.json"
 
 

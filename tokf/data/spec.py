@@ -141,11 +141,13 @@ class DatasetSpec:
                     f"split '{split.name}': {split.num_agents} agents do not fit a "
                     f"{split.height}x{split.width} map"
                 )
-        if self.solver.name not in ("cbs", "ecbs"):
-            raise DatasetSpecError(f"solver.name must be cbs or ecbs, got {self.solver.name!r}")
-        if self.solver.fallback not in (None, "ecbs"):
+        if self.solver.name not in ("cbs", "ecbs", "lacam"):
             raise DatasetSpecError(
-                f"solver.fallback must be null or ecbs, got {self.solver.fallback!r}"
+                f"solver.name must be cbs, ecbs or lacam, got {self.solver.name!r}"
+            )
+        if self.solver.fallback not in (None, "ecbs", "lacam"):
+            raise DatasetSpecError(
+                f"solver.fallback must be null, ecbs or lacam, got {self.solver.fallback!r}"
             )
 
     def shards(self) -> list[ShardSpec]:

@@ -1,4 +1,5 @@
-"""The expert of SPEC §4: optimal CBS (with CBSH2-style improvements) and bounded ECBS.
+"""The expert of SPEC §4: optimal CBS (with CBSH2-style improvements), bounded ECBS, and
+LaCAM for instances of hundreds to thousands of agents (complete, not optimal).
 
 >>> solution = solve(instance, solver="cbs", time_limit=30.0)   # doctest: +SKIP
 
@@ -20,7 +21,7 @@ from tokf.world.instance import Instance
 
 log = logging.getLogger(__name__)
 
-SOLVERS = ("cbs", "ecbs")
+SOLVERS = ("cbs", "ecbs", "lacam")
 
 __all__ = ["SOLVERS", "Solution", "SolverError", "SolverTimeout", "solve"]
 
@@ -35,13 +36,19 @@ def solve(
     """Plan conflict-free paths for every agent of ``instance``.
 
     ``solver="cbs"`` is optimal in sum of costs; ``"ecbs"`` is bounded-suboptimal (cost at most
-    ``weight`` times the optimum). Raises :class:`SolverTimeout` when ``time_limit`` seconds of
-    wall clock or ``node_limit`` high-level expansions pass without a solution.
+    ``weight`` times the optimum); ``"lacam"`` is complete with no bound on cost, for
+    instances beyond CBS (``node_limit`` counts its configurations). Raises
+    :class:`SolverTimeout` when ``time_limit`` seconds of wall clock or ``node_limit``
+    high-level expansions pass without a solution.
     """
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
     if solver == "ecbs" and not weight >= 1.0:
         raise SolverError(f"ecbs: weight must be >= 1, got {weight}")
+    if solver == "lacam":
+        from tokf.expert.lacam import solve_lacam
+
+        return solve_lacam(instance, time_limit=time_limit, node_limit=node_limit)
     started = time.perf_counter()
     limit = math.inf if time_limit is None else float(time_limit)
     space = SearchSpace(instance)

@@ -54,6 +54,16 @@ def sample_neighbours(
     return keep
 
 
+def sage_output(out: Tensor, activation: bool, normalize: bool) -> Tensor:
+    """A SAGE layer's last touch: σ = ReLU, then L2-normalised rows (each optional). Shared
+    with the per-robot layer of :mod:`tokf.models.onboard`, which TorchScript compiles."""
+    if activation:
+        out = out.relu()
+    if normalize:
+        out = functional.normalize(out, p=2.0, dim=-1)
+    return out
+
+
 class TOKFSAGEConv(MessagePassing):
     r"""GraphSAGE mean aggregation over the node and its neighbours, with TOKF's weighting.
 
@@ -179,11 +189,7 @@ class TOKFSAGEConv(MessagePassing):
             out = self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
         if self.bias is not None:
             out = out + self.bias
-        if self.activation:
-            out = out.relu()
-        if self.normalize:
-            out = functional.normalize(out, p=2.0, dim=-1)
-        return out
+        return sage_output(out, self.activation, self.normalize)
 
     def message(self, x_j: Tensor, scale: Tensor | None) -> Tensor:
         return x_j if scale is None else scale.unsqueeze(-1) * x_j

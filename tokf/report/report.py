@@ -7,6 +7,7 @@ main job (evaluation only) and a full reproduction (training too) share one comm
 
 from __future__ import annotations
 
+import json
 import logging
 from datetime import UTC, datetime
 from pathlib import Path
@@ -191,6 +192,42 @@ def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
     )
 
 
+def _scale_section(eval_dir: str | Path, out_dir: Path, scale_data: str) -> str | None:
+    """The many-robots table (``sweeps/scale.yaml``): per setting and planner, success rate,
+    flowtime over its lower bound, seconds per step and peak memory."""
+    rows = []
+    for summary_path in sorted(Path(eval_dir, scale_data).glob("*/*/summary.json")):
+        summary = json.loads(summary_path.read_text())
+        results_csv = pd.read_csv(summary_path.with_name("results.csv"))
+        rows.append(
+            {
+                "setting": summary_path.parent.parent.name,
+                "robots": int(results_csv["num_agents"].iloc[0]),
+                "map": f"{results_csv['height'].iloc[0]}x{results_csv['width'].iloc[0]}",
+                "method": summary_path.parent.name,
+                "cases": summary["cases"],
+                "success_rate": summary["success_rate"],
+                "flowtime / lower bound": summary.get("flowtime_over_lower_bound"),
+                "s / step": summary.get("seconds_per_step"),
+                "peak RSS MB": summary.get("peak_rss_mb"),
+            }
+        )
+    if not rows:
+        return None
+    table = pd.DataFrame(rows).sort_values(["robots", "map", "method"])
+    table = table.drop(columns="setting").set_index("robots")
+    return (
+        "## Many robots\n\n"
+        f"`tokf-evaluate --config-dir sweeps --config-name scale` on `data={scale_data}` "
+        "(random maps, 10% obstacles; LaCAM plans the horizons, 3x its makespan). Flowtime is "
+        "over the sum of shortest-path lengths (the lower bound), successful cases only; "
+        "`expert` is LaCAM's own plan; seconds per step of one case; peak RSS of the "
+        "evaluating process, imports included.\n\n"
+        + _write_table(table, out_dir, "scale", ".3f")
+        + "\n"
+    )
+
+
 def build_report(
     eval_dir: str | Path,
     runs_dir: str | Path,
@@ -201,6 +238,7 @@ def build_report(
     experiment: str = "cpu",
     machine: str = "",
     li_data: str = "li_agents",
+    scale_data: str = "scale",
 ) -> Path:
     """Write every figure and table that the finished runs allow, and the report's README."""
     out_dir = Path(out_dir)
@@ -374,6 +412,9 @@ def build_report(
     else:
         missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
 
+    scale = _scale_section(eval_dir, out_dir, scale_data)
+    if scale:
+        sections.append(scale)
     pogema = _pogema_section(eval_dir, out_dir)
     if pogema:
         sections.append(pogema)

@@ -7,6 +7,7 @@ and renamed at the end, so an interrupted run leaves earlier results as they wer
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import glob
 import io
@@ -23,7 +24,7 @@ from tokf.data.dataset import CaseSet, load_split
 from tokf.rollout.policy import ExpertPolicy, plan_key
 from tokf.rollout.rollout import BatchPolicy, CaseOutcome, rollout
 from tokf.world import check_paths, read_scen
-from tokf.world.grid import atomic_write_text
+from tokf.world.grid import atomic_write_text, shortest_path_lengths
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +50,8 @@ RESULT_COLUMNS = (
     "protocol",
     "action_selection",  # the execution that ran (blank for ORCA and the expert)
     "shield",
+    "reference_solver",  # who planned flowtime_opt / makespan_opt: cbs (optimal), ecbs, lacam
+    "flowtime_lower_bound",  # sum of each agent's shortest-path length, others ignored
 )
 HORIZON_FACTOR = 3  # T_max = 3 T*
 PROTOCOLS = ("tokf", "li")
@@ -78,6 +81,8 @@ class EvalCase:
     flowtime_opt: int | None
     max_steps: int
     expert_plan: np.ndarray | None = None  # T x N x 2
+    reference_solver: str = ""  # the solver of the reference plan ("": none solved it)
+    flowtime_lower_bound: int | None = None  # sum of shortest-path lengths
 
     @property
     def num_agents(self) -> int:
@@ -111,6 +116,12 @@ def eval_cases(cases: CaseSet, protocol: str = "tokf") -> list[EvalCase]:
             flowtime_opt=int(cases.sum_of_costs[case]),
             max_steps=horizon(int(cases.makespan[case]), cases.num_agents, protocol),
             expert_plan=cases.joint_path(case),
+            reference_solver=cases.solver_name(case),
+            flowtime_lower_bound=int(
+                shortest_path_lengths(
+                    cases.obstacles(case), cases.starts[case], cases.goals[case]
+                ).sum()
+            ),
         )
         for case in range(len(cases))
     ]
@@ -144,6 +155,7 @@ def cases_from_scen(
     for path in tqdm(paths, desc="expert", disable=not progress):
         instance = read_scen(path, num_agents, map_path=map_file)
         makespan = flowtime = plan = None
+        reference_solver = ""
         for name in (solver, fallback) if fallback else (solver,):
             try:
                 solution = solve(instance, name, time_limit=time_limit)
@@ -154,8 +166,10 @@ def cases_from_scen(
                 continue
             makespan, flowtime = solution.makespan, solution.sum_of_costs
             plan = pad_paths(solution.paths)
+            reference_solver = solution.solver
             break
-        reference = makespan if makespan is not None else int(instance.lower_bounds().max())
+        lengths = shortest_path_lengths(instance.grid.obstacles, instance.starts, instance.goals)
+        reference = makespan if makespan is not None else int(lengths.max())
         result.append(
             EvalCase(
                 case_id=f"{Path(path).stem}-{num_agents}",
@@ -168,6 +182,8 @@ def cases_from_scen(
                 flowtime_opt=flowtime,
                 max_steps=horizon(reference, num_agents, protocol),
                 expert_plan=plan,
+                reference_solver=reference_solver,
+                flowtime_lower_bound=int(lengths.sum()),
             )
         )
     return result
@@ -180,15 +196,16 @@ def load_cases(
     time_limit: float = 30.0,
     progress: bool = True,
     protocol: str = "tokf",
+    fallback: str | None = None,
 ) -> list[EvalCase]:
     """A split folder, or a glob of ``.scen`` files (then ``num_agents`` is required and the
-    expert's ``solver`` / ``time_limit`` give the references)."""
+    expert's ``solver`` / ``time_limit`` give the references, ``fallback`` where it gives up)."""
     horizon(1, 1, protocol)  # an unknown protocol fails before any work
     if instances.endswith(".scen") or any(ch in instances for ch in "*?["):
         if num_agents is None:
             raise ValueError("num_agents is required with .scen instances")
         return cases_from_scen(
-            instances, num_agents, solver, time_limit, progress, protocol=protocol
+            instances, num_agents, solver, time_limit, progress, protocol, fallback=fallback
         )
     return cases_from_split(instances, num_agents, protocol)
 
@@ -262,6 +279,8 @@ def result_rows(
                 "expert_solved": case.makespan_opt is not None,
                 "success_latched": outcome.success_latched,
                 "flowtime_latched": outcome.flowtime_latched,
+                "reference_solver": case.reference_solver,
+                "flowtime_lower_bound": case.flowtime_lower_bound,
                 **(constants or {}),
             }
         )
@@ -285,6 +304,11 @@ def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
             (r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"] for r in with_reference
         ]
         failed = [r for r in subset if not r[success]]
+        over_bound = [
+            r[flowtime] / r["flowtime_lower_bound"]
+            for r in subset
+            if r[success] and r.get("flowtime_lower_bound")
+        ]
         return {
             "success_rate": float(np.mean([r[success] for r in subset])) if subset else 0.0,
             "success_rate_strict": float(np.mean([r["success"] for r in subset]))
@@ -295,6 +319,8 @@ def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
             else 0.0,
             "flowtime_increase": float(np.mean(increase)) if increase else None,
             "flowtime_increase_all": float(np.mean(increase_all)) if increase_all else None,
+            # Beyond CBS's reach the reference is not optimal: flowtime over the lower bound.
+            "flowtime_over_lower_bound": float(np.mean(over_bound)) if over_bound else None,
             "cases": len(subset),
             "successes": int(sum(r[success] for r in subset)),
             "deadlocks": int(sum(r["deadlock"] for r in failed)),
@@ -423,6 +449,7 @@ def evaluate_policy(
     device: str = "cpu",
     expert_solver: str = "cbs",
     expert_time_limit: float = 30.0,
+    expert_fallback: str | None = None,
     progress: bool = True,
     eval_sampling: str | None = None,
     zoo_dir: str | Path | None = None,
@@ -435,12 +462,17 @@ def evaluate_policy(
     reproduction) where a plain name is looked up before the shipped zoo. ``execution``:
     ``action_selection`` / ``shield`` / ``temperature`` overrides (null: the policy file's).
     ``protocol``: ``tokf`` (SPEC §5) or ``li`` (latched success, Li's horizon).
+    ``expert_fallback``: the solver tried on ``.scen`` instances the expert gives up on (e.g.
+    ``lacam`` for hundreds of robots; its plans then set the horizon and the reference).
     """
     if not instances:
         raise ValueError("instances= is required (a split folder or a .scen glob), or suite=")
     # Load the policy first: a bad name or checkpoint fails before any expert work.
     policy, loaded = open_policy(policy, device, eval_sampling, zoo_dir, execution, seed)
-    cases = load_cases(instances, num_agents, expert_solver, expert_time_limit, progress, protocol)
+    resident_memory_mb(reset_peak=True)
+    cases = load_cases(
+        instances, num_agents, expert_solver, expert_time_limit, progress, protocol, expert_fallback
+    )
     runner = expert_for(cases) if loaded is None else loaded
     # name the bar: a sweep runs many evaluations side by side
     desc = f"{Path(str(policy)).stem} on {Path(instances).name}"
@@ -455,7 +487,31 @@ def evaluate_policy(
             "instances": str(instances),
             "eval_sampling": eval_sampling,
             "execution": getattr(loaded, "execution", None) and loaded.execution.to_dict(),
+            # The rollout's cost: seconds per step of a case (batch_size=1 for one case's own),
+            # and the process's peak resident memory during the evaluation, imports included
+            # (a process reused by a launcher starts from what it already holds).
+            "seconds_per_step": float(
+                np.median([o.runtime_s / max(o.steps, 1) for o in outcomes])
+            ),
+            "peak_rss_mb": resident_memory_mb(peak=True),
         },
         constants=columns,
         protocol=protocol,
     )
+
+
+def resident_memory_mb(peak: bool = False, reset_peak: bool = False) -> float:
+    """This process's resident memory (``peak``: its high-water mark) in MB, from Linux's
+    ``/proc/self/status``; ``reset_peak`` first resets the mark to the current size. NaN
+    where there is no ``/proc``."""
+    status = Path("/proc/self/status")
+    if not status.exists():
+        return float("nan")
+    if reset_peak:
+        with contextlib.suppress(OSError):  # not every kernel lets a process reset it
+            Path("/proc/self/clear_refs").write_text("5")
+    field = "VmHWM:" if peak else "VmRSS:"
+    for line in status.read_text().splitlines():
+        if line.startswith(field):
+            return int(line.split()[1]) / 1024
+    return float("nan")

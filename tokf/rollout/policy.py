@@ -54,8 +54,11 @@ class LearnedPolicy(ScoredPolicy):
 
     def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         # The observation is built from the map, goals and positions at every step; the
-        # cost-to-go channel reads each agent's distance field, computed once here.
-        self._distances = distance_fields(obstacles, goals) if self.cost_to_go else None
+        # cost-to-go channel reads each agent's distance field, computed (and padded for the
+        # window) once here.
+        self._distances = (
+            distance_fields(obstacles, goals, pad=self.obs_radius) if self.cost_to_go else None
+        )
 
     def _keep(self, cases: np.ndarray) -> None:
         if self._distances is not None:

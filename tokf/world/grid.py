@@ -290,44 +290,79 @@ def actions_between(before: np.ndarray, after: np.ndarray) -> np.ndarray:
     return _ACTION_OF_DELTA[(delta[..., 0] + 1) * 3 + delta[..., 1] + 1]
 
 
-def distance_fields(obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
-    """``B x N x H x W`` BFS distances to each agent's goal (``-1``: blocked or unreachable).
+def distance_fields(
+    obstacles: np.ndarray, goals: np.ndarray, pad: int = 0, far: int = UNREACHABLE
+) -> np.ndarray:
+    """``B x N x (H + 2 pad) x (W + 2 pad)`` int32 BFS distances to each agent's goal.
 
-    The same numbers as :func:`tokf.world.grid.distance_field`, for all agents of all cases at
-    once: one breadth-first wave per distance level, as array shifts, instead of ``B N``
-    Python searches.
+    The same numbers as :func:`distance_field`, for all agents of all cases at once. Cells that
+    are blocked, unreachable or in the ``pad``-wide border read ``far`` (default ``-1``); a
+    border lets callers read windows or moves around any cell by plain indexing.
+
+    Breadth-first over all fields together with a sparse frontier: each level only touches the
+    cells it reaches, so the work is the number of free cells per field (not, as a dense wave
+    is, that times the number of levels): what makes 1,000 agents on 200x200 affordable.
     """
     obstacles = np.asarray(obstacles, dtype=bool)
+    goals = np.asarray(goals, dtype=np.int64)
     batch, num_agents = goals.shape[:2]
-    free = ~obstacles[:, None]
-    dist = np.full((batch, num_agents, *obstacles.shape[1:]), -1, dtype=np.int64)
-    case, agent = np.meshgrid(np.arange(batch), np.arange(num_agents), indexing="ij")
-    frontier = np.zeros(dist.shape, dtype=bool)
-    frontier[case, agent, goals[..., 0], goals[..., 1]] = True
-    frontier &= free
-    reached = frontier.copy()
+    height, width = obstacles.shape[1:]
+    border = max(int(pad), 1)  # at least one blocked ring: neighbours need no bounds checks
+    rows, cols = height + 2 * border, width + 2 * border
+    cells = rows * cols
+    free = np.zeros((batch, rows, cols), dtype=bool)
+    free[:, border : border + height, border : border + width] = ~obstacles
+    free = free.ravel()
+    steps = np.array([-cols, -1, 1, cols], dtype=np.int64)
+    dist = np.full(batch * num_agents * cells, UNREACHABLE, dtype=np.int32)
+    # The frontier as (field, cell) pairs: field f = b * N + i, dist index f * cells + cell,
+    # and free index b * cells + cell (map_base[f]); no division in the loop.
+    fields = np.arange(batch * num_agents, dtype=np.int64)
+    map_base = (fields // num_agents) * cells
+    goal_cell = ((goals[..., 0] + border) * cols + goals[..., 1] + border).reshape(-1)
+    on_map = ((goals >= 0) & (goals < (height, width))).all(-1).reshape(-1)
+    start = on_map & free[map_base + np.where(on_map, goal_cell, 0)]
+    field, cell = fields[start], goal_cell[start]
     level = 0
-    while frontier.any():
-        dist[frontier] = level
+    while field.size:
+        dist[field * cells + cell] = level
         level += 1
-        wave = np.zeros_like(frontier)
-        wave[..., 1:, :] |= frontier[..., :-1, :]
-        wave[..., :-1, :] |= frontier[..., 1:, :]
-        wave[..., :, 1:] |= frontier[..., :, :-1]
-        wave[..., :, :-1] |= frontier[..., :, 1:]
-        frontier = wave & free & ~reached
-        reached |= frontier
-    return dist
+        field = np.repeat(field, 4)
+        cell = (cell[:, None] + steps).ravel()
+        open_cell = free[map_base[field] + cell]
+        field, cell = field[open_cell], cell[open_cell]
+        index = field * cells + cell
+        fresh = dist[index] == UNREACHABLE
+        field, cell, index = field[fresh], cell[fresh], index[fresh]
+        # Several frontier cells reach the same new cell: let each write its own code into it
+        # and keep the one whose write stuck (the next level's first line overwrites it).
+        codes = -2 - np.arange(index.size, dtype=np.int32)
+        dist[index] = codes
+        first = dist[index] == codes
+        field, cell = field[first], cell[first]
+    dist = dist.reshape(batch, num_agents, rows, cols)
+    if far != UNREACHABLE:
+        dist[dist == UNREACHABLE] = far
+    if border != pad:
+        dist = dist[..., border - pad : rows - border + pad, border - pad : cols - border + pad]
+    return np.ascontiguousarray(dist)
 
 
 def padded_distance_fields(obstacles: np.ndarray, goals: np.ndarray, far: int) -> np.ndarray:
     """:func:`distance_fields` with a one-cell border, ``B x N x (H+2) x (W+2)``: blocked,
     unreachable and off-map cells read ``far``, so the five moves of any free cell are plain
     lookups at ``position + ACTIONS + 1``."""
-    field = distance_fields(obstacles, goals)
-    padded = np.full((*field.shape[:2], field.shape[2] + 2, field.shape[3] + 2), far, np.int64)
-    padded[..., 1:-1, 1:-1] = np.where(field < 0, far, field)
-    return padded
+    return distance_fields(obstacles, goals, pad=1, far=far)
+
+
+def shortest_path_lengths(
+    obstacles: np.ndarray, starts: np.ndarray, goals: np.ndarray
+) -> np.ndarray:
+    """``N`` BFS distances from each agent's start to its goal on one ``H x W`` map, ignoring
+    the other agents (``-1``: unreachable); their sum is the flowtime's lower bound."""
+    starts = np.asarray(starts, dtype=np.int64)
+    fields = distance_fields(np.asarray(obstacles)[None], np.asarray(goals)[None])[0]
+    return fields[np.arange(len(starts)), starts[:, 0], starts[:, 1]].astype(np.int64)
 
 
 def valid_targets(obstacles: np.ndarray, positions: np.ndarray) -> np.ndarray:

@@ -33,9 +33,10 @@ def field_of_view(
     (the goal's offset scaled onto the window's border). Channel 2: the other agents.
 
     With ``distances`` (each agent's BFS distance field to its own goal, ``B x N x H x W`` or
-    ``1 x N x H x W`` shared by the batch, ``-1`` where unreachable: :func:`distance_fields`), a
-    fourth channel: the cost-to-go over the window relative to the agent's cell
-    (:data:`COST_TO_GO_CLIP`). Using it means each robot knows the static map.
+    ``1 x N x H x W`` shared by the batch, ``-1`` where unreachable: :func:`distance_fields`;
+    or already padded by ``obs_radius``, ``distance_fields(..., pad=obs_radius)``, told apart
+    by their shape), a fourth channel: the cost-to-go over the window relative to the agent's
+    cell (:data:`COST_TO_GO_CLIP`). Using it means each robot knows the static map.
     """
     positions = np.asarray(positions, dtype=np.int64)
     goals = np.asarray(goals, dtype=np.int64)
@@ -71,21 +72,30 @@ def field_of_view(
     observation[case_index, agent_index, GOAL_CHANNEL, goal_cell[..., 0], goal_cell[..., 1]] = 1
     if distances is None:
         return observation
-    return np.concatenate(
-        [observation, cost_to_go_window(distances, positions, radius)[:, :, None]], axis=2
-    )
+    padded = np.shape(distances)[-2:] == (height + 2 * radius, width + 2 * radius)
+    cost_to_go = cost_to_go_window(distances, positions, radius, padded)
+    return np.concatenate([observation, cost_to_go[:, :, None]], axis=2)
 
 
-def cost_to_go_window(distances: np.ndarray, positions: np.ndarray, radius: int) -> np.ndarray:
+def cost_to_go_window(
+    distances: np.ndarray, positions: np.ndarray, radius: int, padded: bool = False
+) -> np.ndarray:
     """``B x N x fov x fov`` uint8: each agent's distance-to-goal over its window, relative to
-    its own cell, clipped to ``[-C, C]`` and shifted by ``C``; ``2C`` where blocked."""
+    its own cell, clipped to ``[-C, C]`` and shifted by ``C``; ``2C`` where blocked.
+
+    ``distances`` as :func:`tokf.world.grid.distance_fields` gives them, ``H x W`` per field,
+    or with ``padded``, already padded by ``radius`` (``distance_fields(..., pad=radius)``),
+    which a rollout computes once instead of padding every field at every step.
+    """
     batch, num_agents = positions.shape[:2]
     distances = np.asarray(distances)
     clip = COST_TO_GO_CLIP
-    padded = np.pad(
-        distances, ((0, 0), (0, 0), (radius, radius), (radius, radius)), constant_values=-1
-    )
-    windows = np.lib.stride_tricks.sliding_window_view(padded, (2 * radius + 1,) * 2, axis=(2, 3))
+    fov = 2 * radius + 1
+    if not padded:
+        distances = np.pad(
+            distances, ((0, 0), (0, 0), (radius, radius), (radius, radius)), constant_values=-1
+        )
+    windows = np.lib.stride_tricks.sliding_window_view(distances, (fov, fov), axis=(2, 3))
     case = np.arange(batch)[:, None] if distances.shape[0] > 1 else np.zeros((batch, 1), int)
     window = windows[case, np.arange(num_agents)[None], positions[..., 0], positions[..., 1]]
     own = window[..., radius, radius][..., None, None]

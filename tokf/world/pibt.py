@@ -80,14 +80,23 @@ def pibt_moves(
                     rankings[case].tolist(), cell[case].tolist(), valid_ranked[case].tolist()
                 )
             ]
-            actions[case] = _pibt_case(candidates, here[case].tolist(), order[case].tolist())
+            actions[case] = pibt_case(candidates, here[case].tolist(), order[case].tolist())
     finally:
         sys.setrecursionlimit(limit)
     return actions
 
 
-def _pibt_case(candidates: list[list[tuple[int, int]]], here: list[int], order: list[int]):
-    """One case: ``candidates[i]`` agent i's (action, target cell) pairs in ranked order."""
+def pibt_case(
+    candidates: list[list[tuple[int, int]]], here: list[int], order: list[int]
+) -> list[int]:
+    """One case's PIBT step: the action of every agent.
+
+    ``candidates[i]``: agent i's (action, target cell) pairs in ranked order, valid moves only
+    (its stay included); ``here[i]`` its current cell; ``order``: who decides first (every
+    agent, decreasing priority). An agent with one candidate is held to it where it can be,
+    which is how LaCAM imposes its constraints (:mod:`tokf.expert.lacam`). Call with the
+    recursion limit above ``2 N`` (:func:`pibt_moves` sets it).
+    """
     occupant = {cell: agent for agent, cell in enumerate(here)}
     claimed: dict[int, int] = {}  # cell -> the agent that will stand there next step
     chosen = [-1] * len(here)

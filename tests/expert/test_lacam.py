@@ -1,0 +1,82 @@
+"""LaCAM, the large-instance expert: valid plans, completeness where PIBT alone fails, the
+cost against CBS's optimum, budgets and unsolvable instances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tokf.expert import SolverError, SolverTimeout, solve
+from tokf.rollout.policy import load_policy
+from tokf.rollout.rollout import rollout
+from tokf.world import GridMap, Instance, pad_paths, sample_instance
+from tokf.world.step import joint_move_conflicts
+
+
+def make(rows: str, starts, goals) -> Instance:
+    return Instance(GridMap.from_rows(rows), np.array(starts), np.array(goals))
+
+
+def assert_valid(instance: Instance, solution) -> None:
+    plan = pad_paths(solution.paths)
+    assert (plan[0] == instance.starts).all() and (plan[-1] == instance.goals).all()
+    for before, after in zip(plan[:-1], plan[1:]):
+        assert joint_move_conflicts(instance.grid.obstacles, before, after) == []
+    for path in solution.paths:  # trailing waits trimmed, as every solver's
+        assert len(path) == 1 or tuple(path[-2]) != tuple(path[-1])
+    costs = [len(path) - 1 for path in solution.paths]
+    assert solution.sum_of_costs == sum(costs) and solution.makespan == max(costs)
+    assert solution.lower_bound == int(instance.lower_bounds().sum()) <= solution.sum_of_costs
+
+
+def test_solves_what_greedy_pibt_cannot():
+    # Three agents around a one-cell door: greedy PIBT cycles for ever, LaCAM's constraints
+    # steer it out.
+    instance = make("...\n@.@\n...", [(2, 1), (0, 2), (2, 0)], [(0, 1), (2, 2), (2, 1)])
+    pibt = rollout(
+        load_policy("pibt"),
+        instance.grid.obstacles[None],
+        instance.starts[None],
+        instance.goals[None],
+        np.array([300]),
+    )
+    assert not pibt[0].success
+    solution = solve(instance, "lacam")
+    assert_valid(instance, solution)
+    assert solution.solver == "lacam" and not solution.optimal
+    assert solution.sum_of_costs >= solve(instance, "cbs").sum_of_costs
+
+
+def test_corridor_swap_through_side_pocket():
+    instance = make(".....\n@@.@@", [(0, 0), (0, 4)], [(0, 4), (0, 0)])
+    solution = solve(instance, "lacam")
+    assert_valid(instance, solution)
+    assert solution.sum_of_costs >= 11  # CBS's optimum (tests/expert/test_cbs.py)
+
+
+def test_unsolvable_instance_is_an_error():
+    # Two agents swapping in a two-cell corridor: LaCAM exhausts every configuration.
+    instance = make("..", [(0, 0), (0, 1)], [(0, 1), (0, 0)])
+    with pytest.raises(SolverError, match="no solution"):
+        solve(instance, "lacam")
+
+
+def test_budget_raises_timeout():
+    rng = np.random.default_rng(3)
+    grid = GridMap.random(20, 20, 0.1, rng)
+    instance = sample_instance(grid, 30, rng)
+    with pytest.raises(SolverTimeout, match="lacam"):
+        solve(instance, "lacam", node_limit=2)
+
+
+@pytest.mark.parametrize("num_agents", [10, 40, 120])
+def test_random_instances_valid_and_deterministic(num_agents):
+    rng = np.random.default_rng(num_agents)
+    grid = GridMap.random(20, 20, 0.1, rng)
+    instance = sample_instance(grid, num_agents, rng)
+    solution = solve(instance, "lacam")
+    assert_valid(instance, solution)
+    again = solve(instance, "lacam")
+    assert [p.tolist() for p in again.paths] == [p.tolist() for p in solution.paths]
+    if num_agents == 10:
+        assert solution.sum_of_costs >= solve(instance, "cbs").sum_of_costs
