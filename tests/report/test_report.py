@@ -225,3 +225,19 @@ def test_pogema_suites_are_tabled_beside_the_published_rows(eval_dir, tmp_path):
     assert "### pogema_random: CSR" in text
     table = pd.read_csv(out / "pogema_random_csr.csv", index_col=0)
     assert table.index.tolist() == ["pibt (argmax, pibt)", "SCRIMP"]
+
+
+def test_lever_study_is_tabled_per_planner_and_execution(eval_dir, tmp_path):
+    root = eval_dir
+    write_eval(root, "gen_agents", "agents_010", "pibt", [1, 1, 1, 1], extra=8)
+    write_eval(root, "levers", "agents_010", "tokf_sage_k3_ctg-sampled_pibt", [1, 1, 0, 1], extra=4)
+    write_eval(root, "levers", "agents_010", "tokf_sage_k3_ctg-paper", [1, 0, 0, 0], extra=2)
+    readme = build_report(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
+    section = readme.read_text().split("## Levers")[1].split("\n## ")[0]
+    lines = {line.split("|")[1].strip() + "/" + line.split("|")[2].strip(): line
+             for line in section.splitlines() if line.startswith("| ") and "---" not in line}
+    # flowtime increase over the successful cases: extras 4, 8, 16 of 100 -> mean 0.093
+    assert "0.75 / 0.093" in lines["tokf_sage_k3_ctg/sampled_pibt"]
+    assert "0.25 / 0.020" in lines["tokf_sage_k3_ctg/paper"]
+    assert "1.00 / 0.200" in lines["pibt/pibt"]  # 8, 16, 24, 32 -> 0.2
+    assert (tmp_path / "report" / "levers.csv").is_file()

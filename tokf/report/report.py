@@ -192,6 +192,42 @@ def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
     )
 
 
+def _levers_section(
+    eval_dir: str | Path, out_dir: Path, levers_data: str, agents_data: str
+) -> str | None:
+    """The lever study (``sweeps/levers.yaml``): each planner under each execution, SR and
+    flowtime increase per robot count, beside greedy PIBT on the same cases."""
+    cases = results.load_evaluations(eval_dir, levers_data)
+    if cases.empty:
+        return None
+    baseline = results.load_evaluations(eval_dir, agents_data)
+    if not baseline.empty:
+        pibt = baseline[(baseline["method"] == "pibt") & baseline["split"].isin(cases["split"])]
+        cases = pd.concat([cases, pibt.assign(method="pibt-pibt")], ignore_index=True)
+    summary = results.summarize_cases(cases, ["method", "num_agents"])
+    summary["cell"] = [
+        f"{sr:.2f} / {fi:.3f}" if pd.notna(fi) else f"{sr:.2f} / -"
+        for sr, fi in zip(summary["success_rate"], summary["flowtime_increase"])
+    ]
+    table = summary.pivot(index="method", columns="num_agents", values="cell")
+    split = table.index.str.rsplit("-", n=1)
+    table.index = pd.MultiIndex.from_tuples(
+        [(parts[0], parts[1] if len(parts) > 1 else "") for parts in split],
+        names=["planner", "execution"],
+    )
+    table = table.sort_index().reset_index().set_index("planner")
+    table.columns = [str(c) if c == "execution" else f"{c} robots" for c in table.columns]
+    return (
+        "## Levers (`sweeps/levers.yaml`)\n\n"
+        f"Each planner under each execution (`conf/execution/`) on `{agents_data}`'s 20x20 "
+        "splits: success rate / flowtime increase over the successful cases; `pibt` is greedy "
+        "PIBT on the same cases. The training levers (cost-to-go, DAgger, longer training) "
+        "are the models (`_ctg`: recipe=ctg).\n\n"
+        + _write_table(table, out_dir, "levers", "s")
+        + "\n"
+    )
+
+
 def _scale_section(eval_dir: str | Path, out_dir: Path, scale_data: str) -> str | None:
     """The many-robots table (``sweeps/scale.yaml``): per setting and planner, success rate,
     flowtime over its lower bound, seconds per step and peak memory."""
@@ -412,6 +448,9 @@ def build_report(
     else:
         missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
 
+    levers = _levers_section(eval_dir, out_dir, "levers", agents_data)
+    if levers:
+        sections.append(levers)
     scale = _scale_section(eval_dir, out_dir, scale_data)
     if scale:
         sections.append(scale)
