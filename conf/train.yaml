@@ -37,6 +37,8 @@ datamodule:
   max_train_cases: null
   max_valid_cases: null
   seed: ${seed}
+  train_splits: null     # null: [train]; several (e.g. team sizes 10, 20, 40): a mixed set
+  valid_splits: null     # null: [valid]
 
 module:
   _target_: tokf.training.module.ImitationModule

@@ -26,6 +26,7 @@ online_expert:
   num_cases: 100
   time_limit: 2.0
   node_limit: 2000
+  fallback: null     # ecbs: label the states CBS gives up on (crowded ones)
   seed: ${seed}
 epoch_timer:
   _target_: tokf.training.callbacks.EpochTimer

@@ -177,3 +177,39 @@ def test_submitit_launcher_composes_a_slurm_training_sweep():
                  "trainer=gpu", "--cfg", "hydra")
     assert result.returncode == 0, result.stderr[-2000:]
     assert "SlurmLauncher" in result.stdout and "partition: gpu" in result.stdout
+
+
+def test_mixed_team_sizes_train_in_batches_of_one_size(tmp_path):
+    from tokf.data.dataset import load_split
+    from tokf.data.steps import MixedStepStore, TeamSizeBatchSampler
+
+    data = tmp_path / "mixed"
+    result = run("tokf-generate", "data=smoke", "data.name=mixed", f"out_dir={data}",
+                 "+data.splits.train_6={num_maps: 1, num_agents: 6}",
+                 "+data.splits.valid_6={num_maps: 1, num_agents: 6}",
+                 "num_workers=1", "progress=false")
+    assert result.returncode == 0, result.stderr[-2000:]
+    sets = [load_split(data, "train"), load_split(data, "train_6")]
+    assert {s.num_agents for s in sets} == {10, 6}
+    store = MixedStepStore.from_cases(sets)
+    sampler = TeamSizeBatchSampler(store.sizes(), 8, torch.Generator().manual_seed(0))
+    seen = []
+    for batch_steps in sampler:
+        batch = store[batch_steps]
+        sizes = set(torch.bincount(batch.batch).tolist())
+        assert len(sizes) == 1 and sizes <= {6, 10}  # one team size per batch
+        seen += batch_steps
+    assert sorted(seen) == list(range(len(store))) and len(list(sampler)) == len(sampler)
+    with pytest.raises(IndexError, match="one team size"):
+        store[[0, len(store) - 1]]
+
+    out = tmp_path / "run"
+    result = run("tokf-train", "experiment=smoke", "model=tokf_sage", "model.hops=2",
+                 "logger=csv", f"data_dir={data}", f"out_dir={out}",
+                 "datamodule.train_splits=[train,train_6]",
+                 "datamodule.valid_splits=[valid,valid_6]")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "splits train,train_6 / valid,valid_6" in result.stderr
+    policy = load_policy(out / "policy.pt")
+    policy.reset(np.zeros((5, 5), dtype=bool), np.array([[0, 0], [4, 4]]))
+    assert policy.act(np.array([[2, 2], [3, 3]])).shape == (2,)

@@ -113,3 +113,80 @@ class ExpertStepStore(torch.utils.data.Dataset):
             batch=torch.arange(len(steps)).repeat_interleave(num_agents),
             ptr=torch.arange(len(steps) + 1) * num_agents,
         )
+
+
+class MixedStepStore(torch.utils.data.Dataset):
+    """Expert steps of cases with different numbers of agents: one :class:`ExpertStepStore`
+    per team size, indexed as one dataset (the sizes' steps one after another, in increasing
+    size). A batch must come from one size (:class:`TeamSizeBatchSampler` makes them so), as
+    a step's graph has all of its case's agents."""
+
+    def __init__(
+        self, obs_radius: int = 5, comm_radius: float = 7.0, cost_to_go: bool = False
+    ) -> None:
+        self.obs_radius, self.comm_radius, self.cost_to_go = obs_radius, comm_radius, cost_to_go
+        self.stores: dict[int, ExpertStepStore] = {}
+
+    @classmethod
+    def from_cases(
+        cls,
+        case_sets: list[CaseSet],
+        obs_radius: int = 5,
+        comm_radius: float = 7.0,
+        cost_to_go: bool = False,
+    ) -> MixedStepStore:
+        mixed = cls(obs_radius, comm_radius, cost_to_go)
+        for cases in case_sets:
+            for case in range(len(cases)):
+                mixed.add(cases.obstacles(case), cases.joint_path(case), cases.goals[case])
+        return mixed
+
+    def add(self, obstacles: np.ndarray, joint_path: np.ndarray, goals: np.ndarray) -> int:
+        """Add one expert plan to the store of its team size (created on first use)."""
+        num_agents = joint_path.shape[1]
+        if num_agents not in self.stores:
+            self.stores[num_agents] = ExpertStepStore(
+                self.obs_radius, self.comm_radius, self.cost_to_go
+            )
+            self.stores = dict(sorted(self.stores.items()))
+        return self.stores[num_agents].add(obstacles, joint_path, goals)
+
+    @property
+    def num_cases(self) -> int:
+        return sum(store.num_cases for store in self.stores.values())
+
+    def sizes(self) -> list[int]:
+        """Steps per team size, in index order."""
+        return [len(store) for store in self.stores.values()]
+
+    def __len__(self) -> int:
+        return sum(self.sizes())
+
+    def __getitem__(self, index: int | list[int] | torch.Tensor) -> Batch:
+        steps = torch.as_tensor(index, dtype=torch.int64).reshape(-1)
+        bounds = np.cumsum([0, *self.sizes()])
+        group = int(np.searchsorted(bounds, int(steps[0]), side="right")) - 1
+        if not ((steps >= bounds[group]) & (steps < bounds[group + 1])).all():
+            raise IndexError("a batch of a MixedStepStore must hold one team size's steps")
+        return list(self.stores.values())[group][steps - int(bounds[group])]
+
+
+class TeamSizeBatchSampler(torch.utils.data.Sampler):
+    """Batches of ``batch_size`` steps of one team size each, over a :class:`MixedStepStore`:
+    every size's steps shuffled and cut into batches, the batches of all sizes in a shuffled
+    order (so that an epoch mixes sizes in proportion to their steps)."""
+
+    def __init__(self, sizes: list[int], batch_size: int, generator: torch.Generator) -> None:
+        self.sizes, self.batch_size, self.generator = list(sizes), batch_size, generator
+
+    def __iter__(self):
+        batches, offset = [], 0
+        for size in self.sizes:
+            order = torch.randperm(size, generator=self.generator) + offset
+            batches += list(order.split(self.batch_size))
+            offset += size
+        for index in torch.randperm(len(batches), generator=self.generator).tolist():
+            yield batches[index].tolist()
+
+    def __len__(self) -> int:
+        return sum(-(-size // self.batch_size) for size in self.sizes)

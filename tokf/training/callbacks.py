@@ -87,7 +87,8 @@ class OnlineExpert(Callback):
     ``states="visited"`` is DAgger proper: from every rollout, failed or not, the expert labels
     ``states_per_rollout`` states drawn uniformly from those the policy visited (CBS from that
     joint state, the whole plan from there added). The rollouts use the policy's deployed
-    execution (the module's ``execution``).
+    execution (the module's ``execution``). ``fallback`` (e.g. ``ecbs``) labels the states
+    CBS gives up on within its budget (crowded ones, with many robots).
     """
 
     def __init__(
@@ -99,12 +100,14 @@ class OnlineExpert(Callback):
         seed: int = 0,
         states: str = "stuck",
         states_per_rollout: int = 2,
+        fallback: str | None = None,
     ) -> None:
         if states not in ("stuck", "visited"):
             raise ValueError(f"online_expert.states must be stuck or visited, got {states!r}")
         self.every_n_epochs, self.num_cases = every_n_epochs, num_cases
         self.time_limit, self.node_limit, self.seed = time_limit, node_limit, seed
         self.states, self.states_per_rollout = states, states_per_rollout
+        self.solvers = ["cbs"] + ([fallback] if fallback else [])
         self.rng = np.random.default_rng(seed)
         self.added_cases = 0
 
@@ -132,14 +135,18 @@ class OnlineExpert(Callback):
             else:
                 states = [_stuck_state(positions, case.makespan_opt or 0)]
             for state in states:
-                try:
-                    instance = Instance(GridMap(case.obstacles), state, case.goals)
-                    solution = solve(
-                        instance, "cbs", time_limit=self.time_limit, node_limit=self.node_limit
-                    )
-                except SolverError:
-                    continue
-                if solution.makespan > 0:
+                instance = Instance(GridMap(case.obstacles), state, case.goals)
+                solution = None
+                for solver in self.solvers:
+                    try:
+                        solution = solve(
+                            instance, solver, time_limit=self.time_limit,
+                            node_limit=self.node_limit,
+                        )
+                        break
+                    except SolverError:
+                        continue
+                if solution is not None and solution.makespan > 0:
                     plan = pad_paths(solution.paths)
                     datamodule.train_store.add(case.obstacles, plan, case.goals)
                     added += 1
