@@ -36,7 +36,8 @@ def test_write_npz_is_byte_reproducible(tmp_path):
 
 
 def test_configs_compose_into_valid_specs():
-    for name in ("paper", "cpu", "smoke", "gen_agents", "gen_size", "demo", "li_agents", "scale", "mixed"):
+    names = ("paper", "cpu", "smoke", "gen_agents", "gen_size", "demo", "li_agents", "scale")
+    for name in (*names, "mixed"):
         spec = DatasetSpec.from_dict(data_config(name))
         assert spec.name == name
     paper = DatasetSpec.from_dict(data_config("paper"))
