@@ -3,3 +3,5 @@
 action_selection: null   # argmax | sample (softmax of scores / temperature, seeded per case)
 shield: null             # naive (SPEC §1, the paper's) | pibt (CS-PIBT)
 temperature: null        # sampling temperature (default 1)
+stuck_steps: null        # with argmax: a robot idle this many steps off its goal samples instead
+hold_goal: null         # true: a robot on its goal ranks staying first (PIBT can still push it)

@@ -2,3 +2,5 @@
 action_selection: argmax
 shield: naive
 temperature: null
+stuck_steps: null
+hold_goal: null

@@ -2,3 +2,5 @@
 action_selection: argmax
 shield: pibt
 temperature: null
+stuck_steps: null
+hold_goal: null

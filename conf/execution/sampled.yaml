@@ -2,3 +2,5 @@
 action_selection: sample
 shield: naive
 temperature: null
+stuck_steps: null
+hold_goal: null

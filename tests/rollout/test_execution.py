@@ -17,6 +17,8 @@ EXECUTIONS = [
     {"action_selection": "sample", "shield": "naive"},
     {"action_selection": "argmax", "shield": "pibt"},
     {"action_selection": "sample", "shield": "pibt"},
+    {"action_selection": "argmax", "shield": "pibt", "stuck_steps": 3, "temperature": 3.0},
+    {"action_selection": "sample", "shield": "pibt", "hold_goal": True},
 ]
 
 
@@ -42,6 +44,53 @@ def test_bad_execution_settings_name_the_problem() -> None:
         Execution(temperature=0)
     with pytest.raises(ValueError, match="unknown execution keys"):
         Execution.from_dict({"shiled": "pibt"})
+    with pytest.raises(ValueError, match="stuck_steps"):
+        Execution(stuck_steps=-1)
+
+
+class Oscillate(ScoredPolicy):
+    """One agent that wants down on even rows and up on odd ones: argmax loops for ever."""
+
+    def __init__(self, execution: Execution) -> None:
+        self.execution = execution
+
+    def _prepare(self, obstacles, goals) -> None:
+        pass
+
+    def _scores(self, positions):
+        down = positions[..., 0] % 2 == 0
+        scores = np.zeros((*positions.shape[:2], 5))
+        scores[..., 2] = np.where(down, 2.0, 0.0)  # down
+        scores[..., 0] = np.where(down, 0.0, 2.0)  # up
+        return scores
+
+
+def test_a_looping_robot_samples_its_way_out_and_only_then() -> None:
+    obstacles = np.zeros((1, 9, 9), dtype=bool)
+    starts, goals = np.array([[[4, 4]]]), np.array([[[0, 0]]])
+    looped = {}
+    for stuck_steps in (0, 3):
+        policy = Oscillate(Execution(shield="pibt", stuck_steps=stuck_steps, temperature=3.0))
+        (outcome,) = rollout(policy, obstacles, starts, goals, np.array([60]))
+        cells = {tuple(cell) for cell in outcome.paths[0].tolist()}
+        looped[stuck_steps] = cells
+    assert looped[0] == {(4, 4), (5, 4)}  # argmax alone: down, up, down, up ...
+    assert len(looped[3]) > 2  # sampled once it had gone round for 3 steps
+    # Its first moves are still the argmax's: the loop has to be seen first.
+    policy = Oscillate(Execution(shield="pibt", stuck_steps=3, temperature=3.0))
+    (outcome,) = rollout(policy, obstacles, starts, goals, np.array([3]))
+    assert outcome.paths[0].tolist() == [[4, 4], [5, 4], [4, 4], [5, 4]]
+
+
+def test_hold_goal_keeps_a_robot_home_unless_pushed() -> None:
+    obstacles = np.zeros((1, 3, 3), dtype=bool)
+    goals = np.array([[[1, 1]]])
+    wander = FixedScores([0, 0, 3, 1, 0], Execution(shield="pibt"))  # wants down, always
+    held = FixedScores([0, 0, 3, 1, 0], Execution(shield="pibt", hold_goal=True))
+    for policy, moves in ((wander, True), (held, False)):
+        policy.reset(obstacles, goals)
+        action = policy.act(np.array([[[1, 1]]]))
+        assert (action[0, 0] != IDLE) == moves
 
 
 def test_sampling_follows_the_softmax_and_is_seeded_per_case() -> None:
@@ -94,7 +143,7 @@ def test_pibt_baseline_solves_small_instances_within_three_times_the_lower_bound
         assert check_paths(maps[case], starts[case], goals[case], outcome.paths) == []
 
 
-@pytest.mark.parametrize("execution", EXECUTIONS, ids=lambda e: "+".join(e.values()))
+@pytest.mark.parametrize("execution", EXECUTIONS, ids=lambda e: "+".join(map(str, e.values())))
 def test_every_execution_of_a_shipped_model_gives_valid_rollouts(execution: dict) -> None:
     maps, starts, goals = random_cases(batch=4, num_agents=20, size=20, seed=1)
     policy = load_policy("tokf_sage_k3", **execution)

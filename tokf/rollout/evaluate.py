@@ -431,7 +431,8 @@ def open_policy(
     if policy == "expert":
         return policy, None
     overrides = {k: v for k, v in (execution or {}).items() if v is not None}
-    unknown = set(overrides) - {"action_selection", "shield", "temperature"}
+    known = {"action_selection", "shield", "temperature", "stuck_steps", "hold_goal"}
+    unknown = set(overrides) - known
     if unknown:
         raise ValueError(f"unknown execution keys {sorted(unknown)}")
     if policy not in ("orca",):

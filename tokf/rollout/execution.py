@@ -10,6 +10,17 @@ Two composable choices, recorded with every evaluation:
   decides a valid joint move from the rankings). Under ``argmax`` the ranking is the scores
   sorted; under ``sample`` it is a sample without replacement from the softmax (Gumbel
   top-k). Moves into obstacles or off the map are ranked last.
+- ``stuck_steps`` (k > 0, with ``argmax``): a robot off its goal that has been going in
+  circles for the last k steps (every cell it stepped to was one of its previous
+  :data:`STUCK_MEMORY` cells, staying included) samples its ranking for that step instead,
+  as under ``sample``; the others keep the argmax. Each robot knows this of itself, so it
+  stays decentralized: the learned ranking's short paths where it works, sampling's escape
+  where it loops (argmax + PIBT's failures at 40 robots are such loops: two robots next to
+  their goals pushing each other round for ever).
+- ``hold_goal``: a robot on its goal ranks staying first (what greedy PIBT's distances say).
+  Under the PIBT shield a higher-priority robot can still push it away; measured on the
+  shipped models, most failures at 40 robots were the last robot stepping off its own goal
+  and circling it. (With the naive shield a holding robot is never moved.)
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``.
@@ -22,10 +33,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
-from tokf.world.grid import valid_targets
+from tokf.world.grid import IDLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
+STUCK_MEMORY = 4  # the cells a robot remembers to tell a loop (stuck_steps)
 SHIELDS = ("naive", "pibt")
 
 
@@ -37,6 +49,8 @@ class Execution:
     shield: str = "naive"
     temperature: float = 1.0
     seed: int = 0
+    stuck_steps: int = 0
+    hold_goal: bool = False
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -48,6 +62,8 @@ class Execution:
             raise ValueError(f"shield must be one of {SHIELDS}, got {self.shield!r}")
         if not self.temperature > 0:
             raise ValueError(f"temperature must be > 0, got {self.temperature}")
+        if self.stuck_steps < 0:
+            raise ValueError(f"stuck_steps must be >= 0, got {self.stuck_steps}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -85,6 +101,8 @@ class ScoredPolicy(BatchAxisPolicy):
         self.obstacles, self.goals = obstacles, goals
         self._prepare(obstacles, goals)
         self._rngs = case_rngs(self.execution.seed, obstacles, goals)
+        self._looping = np.zeros(goals.shape[:2], dtype=np.int64)  # steps going in circles
+        self._recent = None  # B x N x STUCK_MEMORY x 2: the robots' previous cells
         if self.execution.shield == "pibt":
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
@@ -93,6 +111,8 @@ class ScoredPolicy(BatchAxisPolicy):
         cases = np.asarray(cases, dtype=np.int64)
         self.obstacles, self.goals = self.obstacles[cases], self.goals[cases]
         self._rngs = [self._rngs[case] for case in cases]
+        self._looping = self._looping[cases]
+        self._recent = None if self._recent is None else self._recent[cases]
         if self.execution.shield == "pibt":
             self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
         self._keep(cases)
@@ -104,11 +124,27 @@ class ScoredPolicy(BatchAxisPolicy):
     def _act(self, positions: np.ndarray) -> np.ndarray:
         scores = np.asarray(self._scores(positions), dtype=np.float64)
         execution = self.execution
-        if execution.action_selection == "sample":
+        sampling = execution.action_selection == "sample"
+        stuck = None
+        if not sampling and execution.stuck_steps:
+            if self._recent is None:
+                shape = (*positions.shape[:2], STUCK_MEMORY, 2)
+                self._recent = np.full(shape, -1, dtype=positions.dtype)  # no cell yet
+            seen = (positions[..., None, :] == self._recent).all(-1).any(-1)
+            self._looping = np.where(seen, self._looping + 1, 0)
+            self._recent = np.concatenate([positions[..., None, :], self._recent[..., :-1, :]], -2)
+            off_goal = (positions != self.goals).any(-1)
+            stuck = off_goal & (self._looping >= execution.stuck_steps)
+        if sampling or (stuck is not None and stuck.any()):
             # Gumbel-max: argmax of scores/T + Gumbel noise is a sample of softmax(scores/T), and
-            # the full sort is a sample without replacement (Gumbel top-k).
+            # the full sort is a sample without replacement (Gumbel top-k). Drawn for every
+            # agent either way, so that a case's stream does not depend on who is stuck.
             noise = np.stack([rng.gumbel(size=scores.shape[1:]) for rng in self._rngs])
-            scores = scores / execution.temperature + noise
+            sampled = scores / execution.temperature + noise
+            scores = sampled if sampling else np.where(stuck[..., None], sampled, scores)
+        if execution.hold_goal:
+            on_goal = (positions == self.goals).all(-1)
+            scores = np.where(on_goal[..., None] & (np.arange(5) == IDLE), np.inf, scores)
         if execution.shield == "naive":
             self.overridden = None
             return scores.argmax(-1)

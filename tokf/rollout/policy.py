@@ -176,6 +176,8 @@ def load_policy(
     shield: str | None = None,
     temperature: float | None = None,
     seed: int | None = None,
+    stuck_steps: int | None = None,
+    hold_goal: bool | None = None,
 ) -> LearnedPolicy | ExpertPolicy | OrcaPolicy | PibtPolicy:
     """A ready policy: ``"expert"``, ``"orca"`` (discrete ORCA with its defaults, see
     :mod:`tokf.rollout.orca`), ``"pibt"`` (the greedy PIBT baseline, :mod:`tokf.rollout.pibt`),
@@ -192,6 +194,8 @@ def load_policy(
         "action_selection": action_selection,
         "shield": shield,
         "temperature": temperature,
+        "stuck_steps": stuck_steps,
+        "hold_goal": hold_goal,
         "seed": seed,
     }
     name = str(name_or_path)

@@ -1,0 +1,7 @@
+# execution=pibt_hold: argmax + PIBT, and a robot on its goal ranks staying first (a robot
+# with a higher priority can still push it away)
+action_selection: argmax
+shield: pibt
+temperature: null
+stuck_steps: null
+hold_goal: true

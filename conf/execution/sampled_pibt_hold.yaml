@@ -1,0 +1,7 @@
+# execution=sampled_pibt_hold: sampled rankings + PIBT, and a robot on its goal ranks staying
+# first (a robot with a higher priority can still push it away)
+action_selection: sample
+shield: pibt
+temperature: null
+stuck_steps: null
+hold_goal: true
