@@ -3,10 +3,12 @@
 #   tokf-zoo                                    # the zoo sweep's runs -> tokf/zoo (shipped)
 #   tokf-zoo out_dir=outputs/zoo-cpu            # a fresh reproduction's own zoo
 #   tokf-zoo 'jobs=outputs/runs/*/hydra' names=[tokf_sage_k3]
+#   tokf-zoo 'jobs=outputs/runs/cpu_long-*/hydra' experiment_name=cpu_long name_suffix=_long
 jobs: outputs/hydra/zoo/*/*          # glob of Hydra job folders (.hydra/ inside)
 out_dir: tokf/zoo
 names: null                          # null: every finished run; or a list of shipped names
 experiment_name: cpu                 # only runs of this experiment_name (null: any)
+name_suffix: ""                      # appended to every name, e.g. _long for cpu_long runs
 test_instances: outputs/data/cpu/test  # null: no test evaluation on the cards
 eval_dir: outputs/eval/zoo-test
 threads: null

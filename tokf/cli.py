@@ -281,6 +281,7 @@ def zoo(cfg: DictConfig) -> None:
         names,
         progress=cfg.progress,
         experiment=cfg.experiment_name,
+        name_suffix=cfg.get("name_suffix") or "",
     )
     log.info("%d models written to %s", len(written), cfg.out_dir)
 

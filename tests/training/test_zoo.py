@@ -117,6 +117,17 @@ def test_zoo_export_evaluates_and_cards_each_model(swept):
     for name in ("fig7_validation_success_rate.png", "fig8_training_time.png", "table1_theta.md"):
         assert (swept / "report" / name).is_file()
 
+    # a suffix ships a second training of the same model beside the first
+    result = run("tokf-zoo", f"jobs={swept}/sweep/*", f"out_dir={swept}/zoo-long",
+                 "test_instances=null", "experiment_name=smoke", "names=[sage_k3]",
+                 "name_suffix=_long", "progress=false")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert sorted(p.name for p in (swept / "zoo-long").iterdir()) == [
+        "README.md", "sage_k3_long.json", "sage_k3_long.pt"
+    ]
+    card = json.loads((swept / "zoo-long" / "sage_k3_long.json").read_text())
+    assert card["name"] == "sage_k3_long"
+
 
 def test_zoo_export_of_nothing_is_a_clear_error(tmp_path):
     result = run("tokf-zoo", f"jobs={tmp_path}/none/*", f"out_dir={tmp_path}/zoo")

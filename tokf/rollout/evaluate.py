@@ -410,7 +410,12 @@ def method_label(policy: str, runner) -> str:
     execution = getattr(runner, "execution", None)
     if execution is None:
         return name
-    return f"{name} ({execution.action_selection}, {execution.shield})"
+    parts = [execution.action_selection, execution.shield]
+    if execution.stuck_steps:
+        parts.append(f"unstuck {execution.stuck_steps} T{execution.temperature:g}")
+    if execution.hold_goal:
+        parts.append("hold goal")
+    return f"{name} ({', '.join(parts)})"
 
 
 def open_policy(

@@ -109,12 +109,15 @@ def export_zoo(
     names: list[str] | None = None,
     progress: bool = True,
     experiment: str | None = None,
+    name_suffix: str = "",
 ) -> list[Path]:
     """Copy each finished run's ``policy.pt`` to ``<zoo_dir>/<name>.pt`` with a JSON card.
 
     ``test_instances``: a dataset split to evaluate each model on (results in
-    ``<eval_dir>/<name>``); ``None`` skips the evaluation. ``names`` and ``experiment`` (the
-    runs' ``experiment_name``) restrict the export.
+    ``<eval_dir>/<name>``); ``None`` skips the evaluation. ``names`` (before the suffix) and
+    ``experiment`` (the runs' ``experiment_name``) restrict the export; ``name_suffix`` is
+    appended to every name (``_long`` for ``experiment=cpu_long`` runs shipped beside the
+    ``cpu`` ones).
     """
     zoo_dir = Path(zoo_dir)
     runs = find_runs(jobs)  # before any write: a bad glob leaves nothing behind
@@ -127,6 +130,7 @@ def export_zoo(
             continue
         if experiment is not None and config.get("experiment_name") != experiment:
             continue
+        name += name_suffix
         training = json.loads((Path(out_dir) / "run.json").read_text())
         card = {
             "name": name,
