@@ -3,7 +3,8 @@
 #   tokf-generate data=paper                                             # ~2 minutes
 #   tokf-train experiment=cpu_long recipe=ctg model=tokf_sage model.hops=3 threads=1
 # An epoch over the 21,000 training cases (plus the online expert's) takes ~15-20 minutes
-# on one core; max_time stops a slow run in time, keeping its best checkpoint.
+# on one core; max_time (the training loop's clock: validation and data loading come on top)
+# stops a slow run in time, keeping its best checkpoint.
 experiment_name: cpu_long
 data_name: paper
 trainer:
