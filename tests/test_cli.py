@@ -127,7 +127,8 @@ def test_evaluate_with_li_protocol_and_an_execution(tmp_path, smoke_dataset):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["protocol"] == "li"
     assert summary["execution"] == {
-        "action_selection": "sample", "shield": "pibt", "temperature": 1.0, "seed": 0
+        "action_selection": "sample", "shield": "pibt", "temperature": 1.0, "seed": 0,
+        "stuck_steps": 0, "hold_goal": False,
     }
     assert summary["success_rate"] == summary["success_rate_latched"]
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
