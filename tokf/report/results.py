@@ -41,12 +41,13 @@ METHODS: dict[str, Method] = {
     "cnn_only_ctg": Method("CNN-only + cost-to-go", "baseline"),
     "sage_k3_ctg": Method("GraphSAGE (K=3) + cost-to-go", "sage", 3),
     "tokf_sage_k3_ctg": Method("TOKF-GraphSAGE (K=3) + cost-to-go", "tokf_sage", 3),
+    "cnn_only_ctg_long": Method("CNN-only + cost-to-go, 30,000 cases", "baseline"),
     "tokf_sage_k3_ctg_long": Method(
         "TOKF-GraphSAGE (K=3) + cost-to-go, 30,000 cases", "tokf_sage", 3
     ),
 }
 LEARNED = [name for name, m in METHODS.items() if m.family not in ("reference", "baseline")]
-LEARNED[:0] = ["cnn_only", "cnn_only_ctg"]
+LEARNED[:0] = ["cnn_only", "cnn_only_ctg", "cnn_only_ctg_long"]
 THETA_TOWARDS = "theta/layer0/theta_towards"
 THETA_BACKWARDS = "theta/layer0/theta_backwards"
 
