@@ -23,11 +23,11 @@ pogema: install
 
 # The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA, PIBT
 # and the expert evaluated on it, the comparison table, Figs 5-6, an animation of the best
-# planner (cnn_only_ctg at this scale), the report.
+# planner (cnn_only_ctg_long at this scale), the report.
 demo: install
 	$(BIN)/tokf-generate data=demo
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo
-	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/cnn_only_ctg \
+	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/cnn_only_ctg_long \
 		out_file=outputs/report/animation.gif
 	$(BIN)/tokf-report agents_data=demo
 
