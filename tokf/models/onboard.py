@@ -162,7 +162,6 @@ def record_messages(
     ``edge_index[1] == i``), which is how :func:`tokf.export` checks an exported file.
     """
     policy = policy.eval()
-    rounds = OnboardPolicy(policy).rounds
     with torch.inference_mode():
         state = policy.encoder(observations)
         degree = torch.bincount(edge_index[1], minlength=observations.shape[0])
@@ -174,7 +173,7 @@ def record_messages(
                 state = conv(state, edge_index, towards if conv.weighted else None)
         elif graph.kind == "gso":
             taps = [state]
-            for _ in range(rounds):
+            for _ in range(graph.layers[0].taps - 1):  # OnboardPolicy's rounds
                 scaled = torch.where(
                     degree[:, None] > 0, taps[-1] / degree.clamp(min=1)[:, None].sqrt(), 0.0
                 )

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import glob
 import io
 import json
@@ -21,6 +22,7 @@ import numpy as np
 from tqdm import tqdm
 
 from tokf.data.dataset import CaseSet, load_split
+from tokf.rollout.execution import Execution
 from tokf.rollout.policy import ExpertPolicy, plan_key
 from tokf.rollout.rollout import BatchPolicy, CaseOutcome, rollout
 from tokf.world import check_paths, read_scen
@@ -82,11 +84,16 @@ class EvalCase:
     max_steps: int
     expert_plan: np.ndarray | None = None  # T x N x 2
     reference_solver: str = ""  # the solver of the reference plan ("": none solved it)
-    flowtime_lower_bound: int | None = None  # sum of shortest-path lengths
 
     @property
     def num_agents(self) -> int:
         return len(self.starts)
+
+    @functools.cached_property
+    def flowtime_lower_bound(self) -> int:
+        """The sum of the agents' shortest-path lengths, the others ignored; computed when
+        first asked (results rows), not for every case a training run loads."""
+        return int(shortest_path_lengths(self.obstacles, self.starts, self.goals).sum())
 
 
 def cases_from_split(
@@ -117,11 +124,6 @@ def eval_cases(cases: CaseSet, protocol: str = "tokf") -> list[EvalCase]:
             max_steps=horizon(int(cases.makespan[case]), cases.num_agents, protocol),
             expert_plan=cases.joint_path(case),
             reference_solver=cases.solver_name(case),
-            flowtime_lower_bound=int(
-                shortest_path_lengths(
-                    cases.obstacles(case), cases.starts[case], cases.goals[case]
-                ).sum()
-            ),
         )
         for case in range(len(cases))
     ]
@@ -183,7 +185,6 @@ def cases_from_scen(
                 max_steps=horizon(reference, num_agents, protocol),
                 expert_plan=plan,
                 reference_solver=reference_solver,
-                flowtime_lower_bound=int(lengths.sum()),
             )
         )
     return result
@@ -436,8 +437,8 @@ def open_policy(
     if policy == "expert":
         return policy, None
     overrides = {k: v for k, v in (execution or {}).items() if v is not None}
-    known = {"action_selection", "shield", "temperature", "stuck_steps", "hold_goal"}
-    unknown = set(overrides) - known
+    # every Execution field but the seed, which follows the evaluation's
+    unknown = set(overrides) - (set(Execution.__dataclass_fields__) - {"seed"})
     if unknown:
         raise ValueError(f"unknown execution keys {sorted(unknown)}")
     if policy not in ("orca",):

@@ -18,9 +18,9 @@ Two composable choices, recorded with every evaluation:
   where it loops (argmax + PIBT's failures at 40 robots are such loops: two robots next to
   their goals pushing each other round for ever).
 - ``hold_goal``: a robot on its goal ranks staying first (what greedy PIBT's distances say).
-  Under the PIBT shield a higher-priority robot can still push it away; measured on the
-  shipped models, most failures at 40 robots were the last robot stepping off its own goal
-  and circling it. (With the naive shield a holding robot is never moved.)
+  Under the PIBT shield a higher-priority robot can still push it away, which is what the
+  loops above are made of: measured, it changes little on its own (argmax + PIBT at 40
+  robots: 0.88 success either way). (With the naive shield a holding robot is never moved.)
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``.
