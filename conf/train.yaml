@@ -18,6 +18,7 @@ run_name: ${experiment_name}-${model.graph}-k${model.hops}${recipe_suffix}
 out_dir: outputs/runs/${run_name}
 seed: 0
 resume: false          # true: continue from <out_dir>/checkpoints/last.ckpt; auto: if it exists
+init_from: null        # a policy (shipped name, policy.pt or .ckpt) whose weights start the run
 threads: null          # torch intra-op threads; null: torch's default (every core)
 online_expert: true    # Li et al.'s DAgger-style data aggregation (callbacks.online_expert)
 

@@ -20,6 +20,7 @@ TRAINING = [
     "ablation_num_samples",
     "ablation_theta_init",
     "ablation_weighting",
+    "seeds",
 ]
 EVALUATION = ["fig5_6", "fig9", "table2", "levers", "scale"]
 
@@ -33,7 +34,35 @@ def composed(command: str, name: str) -> dict:
 
 def test_every_sweep_file_is_listed_here():
     files = {p.stem for p in SWEEPS.glob("*.yaml")} - {"train_base"}
-    assert files == set(TRAINING) | set(EVALUATION)
+    assert files == set(TRAINING) | set(EVALUATION) | {"seeds_eval"}
+
+
+def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():
+    train = composed("tokf-train", "seeds")
+    evaluate = composed("tokf-evaluate", "seeds_eval")
+    lists, grid = (train["hydra"]["sweeper"][k] for k in ("list_params", "grid_params"))
+    graphs = [
+        yaml.safe_load((REPO / "conf" / "model" / f"{m}.yaml").read_text())["graph"]
+        for m in lists["model"]
+    ]
+    trained = {
+        f"cpu-{g}-k{k}-seed{s}"
+        for g, k in zip(graphs, lists["model.hops"])
+        for s in str(grid["seed"]).split(",")
+    }
+    assert train["run_name"].endswith("-seed${seed}")
+    assert train["execution"]["action_selection"] == "sample" and train["recipe_suffix"] == ""
+    e_lists, e_grid = (evaluate["hydra"]["sweeper"][k] for k in ("list_params", "grid_params"))
+    evaluated = {
+        f"cpu-{g}-k{k}-seed{s}"
+        for g, k in zip(e_lists["graph"], e_lists["hops"])
+        for s in str(e_grid["train_seed"]).split(",")
+    }
+    assert evaluated == trained and len(trained) == 24
+    assert evaluate["run"] == "${experiment}-${graph}-k${hops}-seed${train_seed}"
+    assert set(e_grid["execution"].split(",")) == {"paper", "sampled"}
+    out_dir = evaluate["out_dir"]
+    assert "${run}" in out_dir and "${hydra:runtime.choices.execution}" in out_dir
 
 
 @pytest.mark.parametrize("name", TRAINING)

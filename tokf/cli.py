@@ -125,7 +125,7 @@ def train(cfg: DictConfig) -> None:
     from hydra.utils import instantiate
     from lightning.pytorch import seed_everything
 
-    from tokf.training.fit import finished, fit, resume_path
+    from tokf.training.fit import finished, fit, resume_path, warm_start
 
     if cfg.model.fov != 2 * cfg.world.obs_radius + 1:
         raise ValueError(
@@ -154,7 +154,10 @@ def train(cfg: DictConfig) -> None:
         logger=loggers,
         callbacks=[instantiate(c) for c in callbacks.values()],
     )
-    fit(trainer, instantiate(cfg.module), instantiate(cfg.datamodule), cfg.out_dir, ckpt_path)
+    module = instantiate(cfg.module)
+    if cfg.init_from is not None and ckpt_path is None:  # a resumed run has its own weights
+        warm_start(module, cfg.init_from)
+    fit(trainer, module, instantiate(cfg.datamodule), cfg.out_dir, ckpt_path)
 
 
 @hydra.main(config_path=CONFIG_PATH, config_name="evaluate", version_base="1.3")

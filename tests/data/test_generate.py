@@ -10,7 +10,7 @@ import pytest
 from support import data_config
 
 from tokf.data.dataset import load_split, read_manifest
-from tokf.data.generate import DatasetMismatchError, generate_dataset
+from tokf.data.generate import DatasetMismatchError, generate_dataset, generate_shard
 from tokf.data.shards import read_npz, sha256_of, write_npz
 from tokf.data.spec import DatasetSpec, DatasetSpecError
 from tokf.world import check_paths
@@ -37,7 +37,7 @@ def test_write_npz_is_byte_reproducible(tmp_path):
 
 def test_configs_compose_into_valid_specs():
     names = ("paper", "cpu", "smoke", "gen_agents", "gen_size", "demo", "li_agents", "scale")
-    for name in (*names, "mixed"):
+    for name in (*names, "mixed", "mazes"):
         spec = DatasetSpec.from_dict(data_config(name))
         assert spec.name == name
     paper = DatasetSpec.from_dict(data_config("paper"))
@@ -64,11 +64,23 @@ def test_configs_compose_into_valid_specs():
         ({"splits": {"train": {}}}, "split 'train' has no num_maps"),
         ({"num_agents": 300}, "do not fit"),
         ({"solver": {"name": "astar"}}, "solver.name must be cbs, ecbs or lacam"),
+        ({"map_kind": "cave"}, "map_kind must be one of"),
+        ({"map_kind": "maze", "obstacle_density": 0.8}, "below 0.75"),
     ],
 )
 def test_bad_configs_name_the_problem(change, message):
     with pytest.raises(DatasetSpecError, match=message.replace("[", r"\[").replace("]", r"\]")):
         tiny_spec(**change)
+
+
+def test_maze_splits_and_the_fingerprint_of_random_ones():
+    random = tiny_spec()
+    assert random.fingerprint() == tiny_spec(map_kind="random").fingerprint()
+    assert "map_kind" not in random.to_dict()["splits"][0]  # datasets made before map_kind
+    mazes = tiny_spec(splits={"train": {"num_maps": 1, "map_kind": "maze"}})
+    assert mazes.splits[0].map_kind == "maze" and mazes.fingerprint() != random.fingerprint()
+    arrays, _ = generate_shard(mazes, mazes.shards()[0])
+    assert not arrays["maps"][:, 0::2, 0::2].any() and arrays["maps"].any()
 
 
 def test_cases_are_valid_and_optimal(smoke_dataset):

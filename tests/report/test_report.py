@@ -241,3 +241,38 @@ def test_lever_study_is_tabled_per_planner_and_execution(eval_dir, tmp_path):
     assert "0.25 / 0.020" in lines["tokf_sage_k3_ctg/paper"]
     assert "1.00 / 0.200" in lines["pibt/pibt"]  # 8, 16, 24, 32 -> 0.2
     assert (tmp_path / "report" / "levers.csv").is_file()
+
+
+def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_path):
+    root = eval_dir
+    # TOKF K=3: seeds at 1.0, 1.0, 0.75; GraphSAGE K=3: 0.25, 0.25, 0.5 -> a clear gap.
+    # K=1 of both: the same successes as K=3 of GraphSAGE, so TOKF K=1 vs GraphSAGE K=1 ties.
+    runs = {
+        "cpu-tokf_sage-k3": ([1, 1, 1, 1], [1, 1, 1, 1], [1, 1, 1, 0]),
+        "cpu-sage-k3": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
+        "cpu-tokf_sage-k1": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
+        "cpu-sage-k1": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
+    }
+    for run, per_seed in runs.items():
+        for seed, successes in enumerate(per_seed):
+            write_eval(root, "seeds", "test_010", f"{run}-seed{seed}-sampled", successes)
+    write_eval(root, "seeds", "test_010", "cpu-tokf_sage-k3-seed0-paper", [1, 0, 1, 0])
+
+    per_seed = results.by_seed(results.load_evaluations(root, "seeds"))
+    assert set(per_seed["method"]) == {"tokf_sage_k3", "sage_k3", "tokf_sage_k1", "sage_k1"}
+    spread = results.over_seeds(per_seed).set_index(["method", "execution"])
+    tokf = spread.loc[("tokf_sage_k3", "sampled")]
+    assert tokf["seeds"] == 3 and tokf["success_rate_mean"] == pytest.approx(11 / 12)
+    assert tokf["success_rate_std"] == pytest.approx(pd.Series([1, 1, 0.75]).std())
+    assert spread.loc[("tokf_sage_k3", "paper"), "seeds"] == 1
+
+    readme = build_report(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
+    section = readme.read_text().split("## Seeds")[1].split("\n## ")[0]
+    assert "0.917 ± 0.144" in section and "(3)" in section
+    assert "- sampled: TOKF vs GraphSAGE at K=3: higher" in section
+    assert "- sampled: TOKF vs GraphSAGE at K=1: within seed noise (success rate +0.000" in section
+    assert "- sampled: TOKF, K=3 vs K=1: higher" in section
+    assert "- sampled: GraphSAGE, K=3 vs K=1: within seed noise" in section
+    assert "- paper: TOKF vs GraphSAGE" not in section  # GraphSAGE has no argmax runs
+    assert (tmp_path / "report" / "seeds.csv").is_file()
+    assert (tmp_path / "report" / "seeds_per_run.csv").is_file()

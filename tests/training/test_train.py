@@ -203,13 +203,17 @@ def test_mixed_team_sizes_train_in_batches_of_one_size(tmp_path):
     with pytest.raises(IndexError, match="one team size"):
         store[[0, len(store) - 1]]
 
+    # a split of another dataset beside this one (mazes next to random maps)
+    result = run("tokf-generate", "data=smoke", "data.name=mazes", "+data.map_kind=maze",
+                 f"out_dir={tmp_path / 'mazes'}", "num_workers=1", "progress=false")
+    assert result.returncode == 0, result.stderr[-2000:]
     out = tmp_path / "run"
     result = run("tokf-train", "experiment=smoke", "model=tokf_sage", "model.hops=2",
                  "logger=csv", f"data_dir={data}", f"out_dir={out}",
-                 "datamodule.train_splits=[train,train_6]",
+                 "datamodule.train_splits=[train,train_6,mazes/train]",
                  "datamodule.valid_splits=[valid,valid_6]")
     assert result.returncode == 0, result.stderr[-3000:]
-    assert "splits train,train_6 / valid,valid_6" in result.stderr
+    assert "splits train,train_6,mazes/train / valid,valid_6" in result.stderr
     policy = load_policy(out / "policy.pt")
     policy.reset(np.zeros((5, 5), dtype=bool), np.array([[0, 0], [4, 4]]))
     assert policy.act(np.array([[2, 2], [3, 3]])).shape == (2,)

@@ -251,6 +251,29 @@ def test_random_map_rejects_bad_arguments() -> None:
         random_obstacles(0, 5, 0.1, rng)
 
 
+@pytest.mark.parametrize("density", [0.1, 0.3, 0.4])
+def test_maze_corridors_are_one_cell_wide(density: float) -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        grid = GridMap.maze(21, 19, density, rng)
+        walls = grid.obstacles
+        assert abs(walls.mean() - density) < 0.06  # a last wall may overshoot its target
+        assert not walls[0::2, 0::2].any()  # rooms (even, even) stay free
+        # a wall between two rooms (a connector) joins the two posts beside it: walls are
+        # segments one cell thick, never loose cells that would narrow a room
+        for r, c in np.argwhere(walls & ((np.indices(walls.shape).sum(0) % 2) == 1)):
+            ends = [(r - 1, c), (r + 1, c)] if r % 2 == 0 else [(r, c - 1), (r, c + 1)]
+            inside = [(i, j) for i, j in ends if 0 <= i < 21 and 0 <= j < 19]
+            assert all(walls[i, j] for i, j in inside), (r, c)
+    a = GridMap.maze(20, 20, 0.3, np.random.default_rng(7))
+    assert a == GridMap.maze(20, 20, 0.3, np.random.default_rng(7))
+    assert a != GridMap.maze(20, 20, 0.3, np.random.default_rng(8))
+    with pytest.raises(ValueError, match="wall density"):
+        GridMap.maze(20, 20, 0.8, rng)
+    with pytest.raises(ValueError, match="3x3"):
+        GridMap.maze(2, 20, 0.3, rng)
+
+
 def test_largest_component_tie_goes_to_the_first_in_row_order() -> None:
     mask = largest_component(parse_rows(["..@..", "..@..", "@@@@@", "..@.."]))
     expected = np.zeros((4, 5), dtype=bool)

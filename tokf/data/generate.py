@@ -76,9 +76,10 @@ def generate_shard(spec: DatasetSpec, shard: ShardSpec) -> tuple[dict[str, np.nd
     maps, cases = [], []
     for map_index in range(shard.first_map, shard.first_map + shard.num_maps):
         rng = map_rng(spec.seed, split, map_index)
-        grid = GridMap.random(split.height, split.width, split.obstacle_density, rng)
+        draw = GridMap.maze if split.map_kind == "maze" else GridMap.random
+        grid = draw(split.height, split.width, split.obstacle_density, rng)
         while grid.largest_component().sum() < 2 * split.num_agents:
-            grid = GridMap.random(split.height, split.width, split.obstacle_density, rng)
+            grid = draw(split.height, split.width, split.obstacle_density, rng)
         maps.append(grid.obstacles)
         for case_in_map in range(split.cases_per_map):
             instance, solution, redraws = _solve_case(grid, split, spec, rng)

@@ -7,6 +7,8 @@ import json
 from dataclasses import asdict, dataclass, field, fields
 
 SPLIT_OVERRIDES = ("height", "width", "obstacle_density", "num_agents", "cases_per_map")
+OPTIONAL_OVERRIDES = ("map_kind",)  # settable for all splits or per split; has a default
+MAP_KINDS = ("random", "maze")
 
 
 class DatasetSpecError(ValueError):
@@ -31,7 +33,12 @@ class SolverSettings:
 
 @dataclass(frozen=True)
 class SplitSpec:
-    """One split: ``num_maps`` random maps, each with ``cases_per_map`` instances."""
+    """One split: ``num_maps`` maps, each with ``cases_per_map`` instances.
+
+    ``map_kind`` is ``random`` (each cell blocked with probability ``obstacle_density``) or
+    ``maze`` (:func:`tokf.world.grid.maze_obstacles`: corridors one cell wide, walls on
+    ``obstacle_density`` of the cells), POGEMA's two map families.
+    """
 
     name: str
     num_maps: int
@@ -40,6 +47,7 @@ class SplitSpec:
     obstacle_density: float
     num_agents: int
     cases_per_map: int
+    map_kind: str = "random"
 
     @property
     def num_cases(self) -> int:
@@ -79,7 +87,10 @@ class DatasetSpec:
     def from_dict(cls, config: dict, seed: int = 0) -> DatasetSpec:
         """Build from a plain dict (the ``data`` node of the Hydra config)."""
         config = dict(config)
-        known = {"name", "splits", "maps_per_shard", "max_redraws", "solver", *SPLIT_OVERRIDES}
+        known = {
+            "name", "splits", "maps_per_shard", "max_redraws", "solver",
+            *SPLIT_OVERRIDES, *OPTIONAL_OVERRIDES,
+        }
         unknown = sorted(set(config) - known)
         if unknown:
             raise DatasetSpecError(f"data config: unknown keys {unknown}; known: {sorted(known)}")
@@ -87,10 +98,11 @@ class DatasetSpec:
             if key not in config:
                 raise DatasetSpecError(f"data config: missing key '{key}'")
         defaults = {key: config[key] for key in SPLIT_OVERRIDES}
+        defaults["map_kind"] = config.get("map_kind", "random")
         splits = []
         for split_name, split in dict(config["splits"]).items():
             split = dict(split or {})
-            bad = sorted(set(split) - {"num_maps", *SPLIT_OVERRIDES})
+            bad = sorted(set(split) - {"num_maps", *SPLIT_OVERRIDES, *OPTIONAL_OVERRIDES})
             if bad:
                 raise DatasetSpecError(f"data config: split '{split_name}' has unknown keys {bad}")
             if "num_maps" not in split:
@@ -105,6 +117,7 @@ class DatasetSpec:
                     obstacle_density=float(values["obstacle_density"]),
                     num_agents=int(values["num_agents"]),
                     cases_per_map=int(values["cases_per_map"]),
+                    map_kind=str(values["map_kind"]),
                 )
             )
         if not splits:
@@ -136,6 +149,16 @@ class DatasetSpec:
                 raise DatasetSpecError(f"split '{split.name}': map size must be positive")
             if not 0 <= split.obstacle_density < 1:
                 raise DatasetSpecError(f"split '{split.name}': obstacle_density must be in [0, 1)")
+            if split.map_kind not in MAP_KINDS:
+                raise DatasetSpecError(
+                    f"split '{split.name}': map_kind must be one of {MAP_KINDS}, "
+                    f"got {split.map_kind!r}"
+                )
+            if split.map_kind == "maze" and not split.obstacle_density < 0.75:
+                raise DatasetSpecError(
+                    f"split '{split.name}': a maze's obstacle_density (its walls) must be "
+                    f"below 0.75"
+                )
             if split.num_agents > split.height * split.width // 2:
                 raise DatasetSpecError(
                     f"split '{split.name}': {split.num_agents} agents do not fit a "
@@ -160,7 +183,11 @@ class DatasetSpec:
         return shards
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        config = asdict(self)
+        for split in config["splits"]:  # random maps as before map_kind: same fingerprint
+            if split["map_kind"] == "random":
+                del split["map_kind"]
+        return config
 
     def fingerprint(self) -> str:
         """sha256 of everything that decides the dataset's content."""

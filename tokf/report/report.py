@@ -228,6 +228,74 @@ def _levers_section(
     )
 
 
+def _seeds_section(eval_dir: str | Path, out_dir: Path) -> str | None:
+    """The paper's comparisons with training seeds (``sweeps/seeds.yaml``, ``seeds_eval``):
+    mean +- standard deviation over seeds, and each claim judged against that spread."""
+    cases = results.load_evaluations(eval_dir, "seeds")
+    if cases.empty:
+        return None
+    per_seed = results.by_seed(cases)
+    if per_seed.empty:
+        return None
+    spread = results.over_seeds(per_seed)
+    _write_table(per_seed.set_index("method"), out_dir, "seeds_per_run")
+
+    def cell(row) -> str:
+        fi = (
+            f"{row.flowtime_increase_mean:.3f} ± {row.flowtime_increase_std:.3f}"
+            if pd.notna(row.flowtime_increase_mean)
+            else "-"
+        )
+        return f"{row.success_rate_mean:.3f} ± {row.success_rate_std:.3f} / {fi} ({row.seeds})"
+
+    spread["cell"] = [cell(row) for row in spread.itertuples()]
+    table = spread.pivot(index="method", columns="execution", values="cell")
+    table = table.loc[results.method_order(table.index)]
+    table.index = [results.label(m) for m in table.index]
+    lines = []
+    by_key = spread.set_index(["method", "execution"])
+    pairs = [(f"tokf_sage_k{k}", f"sage_k{k}", f"TOKF vs GraphSAGE at K={k}") for k in (1, 2, 3)]
+    pairs += [("sage_k3", "sage_k1", "GraphSAGE, K=3 vs K=1")]
+    pairs += [("tokf_sage_k3", "tokf_sage_k1", "TOKF, K=3 vs K=1")]
+    for execution in sorted(spread["execution"].unique()):
+        for first, second, claim in pairs:
+            if (first, execution) in by_key.index and (second, execution) in by_key.index:
+                verdict = _seed_verdict(
+                    by_key.loc[(first, execution)], by_key.loc[(second, execution)]
+                )
+                lines.append(f"- {execution}: {claim}: {verdict}")
+    return (
+        "## Seeds (`sweeps/seeds.yaml`)\n\n"
+        "The paper's models (SPEC §2's observation, naive shield) trained with several seeds; "
+        "success rate / flowtime increase, mean ± standard deviation over seeds (number of "
+        "seeds), per execution. A difference counts only beyond twice its standard error "
+        "over seeds.\n\n"
+        + _write_table(table, out_dir, "seeds", "s")
+        + "\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
+
+
+def _seed_verdict(first: pd.Series, second: pd.Series) -> str:
+    """Success-rate difference of two methods' seed means, judged against its standard error."""
+    difference = first["success_rate_mean"] - second["success_rate_mean"]
+    variance = sum(
+        (row["success_rate_std"] if pd.notna(row["success_rate_std"]) else 0.0) ** 2 / row["seeds"]
+        for row in (first, second)
+    )
+    error = variance**0.5
+    if first["seeds"] < 2 or second["seeds"] < 2:
+        verdict = "one seed: no spread to judge by"
+    elif difference > 2 * error:
+        verdict = "higher"
+    elif difference < -2 * error:
+        verdict = "lower"
+    else:
+        verdict = "within seed noise"
+    return f"{verdict} (success rate {difference:+.3f}, standard error {error:.3f})"
+
+
 def _scale_section(eval_dir: str | Path, out_dir: Path, scale_data: str) -> str | None:
     """The many-robots table (``sweeps/scale.yaml``): per setting and planner, success rate,
     flowtime over its lower bound, seconds per step and peak memory."""
@@ -448,6 +516,11 @@ def build_report(
     else:
         missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
 
+    seeds = _seeds_section(eval_dir, out_dir)
+    if seeds:
+        sections.append(seeds)
+    else:
+        missing.append(f"seeds: no evaluation under {Path(eval_dir) / 'seeds'} (sweeps/seeds)")
     levers = _levers_section(eval_dir, out_dir, "levers", agents_data)
     if levers:
         sections.append(levers)

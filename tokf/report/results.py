@@ -106,6 +106,35 @@ def summarize_cases(cases: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     ).reset_index()
 
 
+SEEDED_RUN = re.compile(r"(?P<run>.+-k\d+(?:-ctg)?)-seed(?P<seed>\d+)-(?P<execution>[A-Za-z0-9_]+)")
+
+
+def by_seed(cases: pd.DataFrame) -> pd.DataFrame:
+    """The seeds study (``sweeps/seeds_eval.yaml``): one row per method, execution and training
+    seed, from evaluation folders named ``<run>-seed<S>-<execution>`` (e.g.
+    ``cpu-tokf_sage-k3-seed1-sampled``)."""
+    parsed = cases["method"].str.extract(SEEDED_RUN)
+    cases = cases.assign(
+        method=[
+            run_method(run, run.split("-", 1)[0]) if isinstance(run, str) else None
+            for run in parsed["run"]
+        ],
+        seed=pd.to_numeric(parsed["seed"]),
+        execution=parsed["execution"],
+    ).dropna(subset=["method"])
+    return summarize_cases(cases, ["method", "execution", "seed"])
+
+
+def over_seeds(per_seed: pd.DataFrame) -> pd.DataFrame:
+    """Mean, standard deviation (over seeds, ddof 1) and seed count of the success rate and
+    flowtime increase, per method and execution."""
+    grouped = per_seed.groupby(["method", "execution"])
+    table = grouped[["success_rate", "flowtime_increase"]].agg(["mean", "std"])
+    table.columns = [f"{metric}_{stat}" for metric, stat in table.columns]
+    table["seeds"] = grouped.size()
+    return table.reset_index()
+
+
 def by_num_agents(cases: pd.DataFrame) -> pd.DataFrame:
     """Figs 5-6: one row per (method, number of agents)."""
     return summarize_cases(cases, ["method", "num_agents"])

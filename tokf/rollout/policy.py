@@ -168,6 +168,20 @@ def read_policy_payload(path: str | Path) -> dict:
     return payload
 
 
+def policy_path(name_or_path: str | Path) -> Path:
+    """The file of a shipped model's name (``tokf/zoo/<name>.pt``), or the path itself."""
+    name = str(name_or_path)
+    path = Path(name)
+    if not path.suffix and (ZOO / f"{name}.pt").is_file():
+        return ZOO / f"{name}.pt"
+    if not path.exists() and not path.suffix:
+        shipped = sorted(p.stem for p in ZOO.glob("*.pt"))
+        raise FileNotFoundError(
+            f"no shipped policy named {name!r} (shipped: {shipped}) and no file {path}"
+        )
+    return path
+
+
 def load_policy(
     name_or_path: str | Path,
     device: str = "cpu",
@@ -213,14 +227,7 @@ def load_policy(
         return PibtPolicy(execution=Execution(shield="pibt").replace(**overrides))
     from tokf.models.policy import build_policy  # only learned policies need the models
 
-    path = Path(name)
-    if not path.suffix and (ZOO / f"{name}.pt").is_file():
-        path = ZOO / f"{name}.pt"
-    elif not path.exists() and not path.suffix:
-        shipped = sorted(p.stem for p in ZOO.glob("*.pt"))
-        raise FileNotFoundError(
-            f"no shipped policy named {name!r} (shipped: {shipped}) and no file {path}"
-        )
+    path = policy_path(name)
     payload = read_policy_payload(path)
     build = dict(payload["build"])
     if eval_sampling is not None:

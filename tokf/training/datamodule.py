@@ -35,10 +35,11 @@ class ImitationDataModule(LightningDataModule):
     reloads the train loader every epoch.
 
     ``train_splits`` / ``valid_splits`` name the splits to train and validate on (default
-    ``train`` / ``valid``). Several, with different team sizes, make a mixed training set:
-    each batch holds one size's steps (:class:`tokf.data.steps.MixedStepStore`), and the
-    cases of the splits are interleaved, so that validation's and the online expert's first
-    ``k`` cases cover every split.
+    ``train`` / ``valid``; ``<dataset>/<split>`` takes a split of another dataset in the same
+    parent folder, e.g. ``mazes/train_016`` beside ``mixed``). Several, with different team
+    sizes, make a mixed training set: each batch holds one size's steps
+    (:class:`tokf.data.steps.MixedStepStore`), and the cases of the splits are interleaved,
+    so that validation's and the online expert's first ``k`` cases cover every split.
     """
 
     def __init__(
@@ -68,10 +69,11 @@ class ImitationDataModule(LightningDataModule):
     def setup(self, stage: str | None = None) -> None:
         if self.train_store is not None:
             return
-        splits = read_manifest(self.data_dir)["splits"]
-        for split in self.train_splits + self.valid_splits:
+        for name in self.train_splits + self.valid_splits:
+            folder, split = self._where(name)
+            splits = read_manifest(folder)["splits"]
             if split not in splits:
-                raise KeyError(f"{self.data_dir}: no '{split}' split (it has {sorted(splits)})")
+                raise KeyError(f"{folder}: no '{split}' split (it has {sorted(splits)})")
         train = self._load(self.train_splits, self.max_train_cases)
         valid = self._load(self.valid_splits, self.max_valid_cases)
         world = {"cost_to_go": self.cost_to_go}
@@ -102,9 +104,17 @@ class ImitationDataModule(LightningDataModule):
             ",".join(self.valid_splits),
         )
 
+    def _where(self, name: str) -> tuple[Path, str]:
+        """A split of this dataset (``train_040``) or of another one beside it
+        (``mazes/train_016``: ``<data_dir>/../mazes``), so that datasets combine unchanged."""
+        if "/" in name:
+            dataset, split = name.rsplit("/", 1)
+            return self.data_dir.parent / dataset, split
+        return self.data_dir, name
+
     def _load(self, names: list[str], max_cases: int | None) -> list:
         """The named splits, each cut to ``max_cases``."""
-        case_sets = [load_split(self.data_dir, name) for name in names]
+        case_sets = [load_split(*self._where(name)) for name in names]
         if max_cases:
             case_sets = [cases.subset(slice(0, max_cases)) for cases in case_sets]
         return case_sets

@@ -10,7 +10,7 @@ from pathlib import Path
 import torch
 from lightning.pytorch import Trainer
 
-from tokf.rollout.policy import read_policy_payload, save_policy_file
+from tokf.rollout.policy import policy_path, read_policy_payload, save_policy_file
 from tokf.training.datamodule import ImitationDataModule
 from tokf.training.module import ImitationModule
 from tokf.world.grid import atomic_write_text
@@ -30,6 +30,53 @@ def resume_path(out_dir: str | Path, resume: bool | str) -> str | None:
     if not path.is_file():
         raise FileNotFoundError(f"cannot resume: checkpoint not found: {path}")
     return str(path)
+
+
+# Build arguments that shape the weights; the rest (neighbour sampling, initial thetas, the
+# init seed) may differ between a warm start and the run it starts.
+ARCHITECTURE_KEYS = (
+    "graph",
+    "hops",
+    "fov",
+    "cnn_channels",
+    "knowledge_dim",
+    "hidden_dim",
+    "graph_out_dim",
+    "weighted_layers",
+    "head_hidden",
+    "root_weight",
+    "activate_last",
+    "cost_to_go",
+)
+
+
+def warm_start(module: ImitationModule, init_from: str | Path) -> None:
+    """Start ``module``'s weights from a policy (a shipped name, a policy file or a training
+    checkpoint): fine-tuning, e.g. a model trained on 10 robots continued on crowds. The
+    architecture and the observation must match; the optimizer and schedule start afresh."""
+    path = policy_path(init_from)
+    payload = read_policy_payload(path)
+    build, world = dict(payload["build"]), payload.get("world", {})
+    ours = dict(module.hparams.model)
+    differ = [
+        f"{key}: {build.get(key)!r} in {path.name}, {ours.get(key)!r} here"
+        for key in ARCHITECTURE_KEYS
+        if _plain(build.get(key)) != _plain(ours.get(key))
+    ]
+    if world.get("obs_radius", 5) != module.hparams.obs_radius:
+        differ.append(
+            f"obs_radius: {world.get('obs_radius', 5)} in {path.name}, "
+            f"{module.hparams.obs_radius} here"
+        )
+    if differ:
+        raise ValueError(f"init_from={init_from}: the model does not match ({'; '.join(differ)})")
+    module.policy.load_state_dict(payload["state_dict"])
+    log.info("weights start from %s", path)
+
+
+def _plain(value):
+    """Lists and tuples compare alike (configs give lists, build dicts may hold tuples)."""
+    return list(value) if isinstance(value, (list, tuple)) else value
 
 
 def finished(out_dir: str | Path, max_epochs: int) -> bool:

@@ -110,6 +110,12 @@ class GridMap:
     ) -> GridMap:
         return cls(random_obstacles(height, width, obstacle_density, rng))
 
+    @classmethod
+    def maze(
+        cls, height: int, width: int, wall_density: float, rng: np.random.Generator
+    ) -> GridMap:
+        return cls(maze_obstacles(height, width, wall_density, rng))
+
 
 def parse_rows(rows: list[str] | str, source: str = "<rows>", first_line: int = 1) -> np.ndarray:
     """Parse ASCII rows (``.`` free; ``@``, ``T``, ``#``, ``O``, ``W`` blocked) into a map."""
@@ -212,6 +218,49 @@ def random_obstacles(
     if height <= 0 or width <= 0:
         raise ValueError(f"map size must be positive, got {height}x{width}")
     return rng.random((height, width)) < obstacle_density
+
+
+MAZE_MAX_WALL_STEPS = 4  # a wall grows at most this many lattice steps (2 cells each)
+MAZE_GO_STRAIGHT = 0.75  # the chance that a growing wall keeps its direction at each step
+
+
+def maze_obstacles(
+    height: int, width: int, wall_density: float, rng: np.random.Generator
+) -> np.ndarray:
+    """A maze with corridors one cell wide, like POGEMA's mazes (``../shared/pogema``).
+
+    Walls one cell thick grow on a lattice: from a random post (odd row, odd column), in
+    steps of two cells (connector, next post), up to ``MAZE_MAX_WALL_STEPS`` steps, turning
+    at right angles with probability ``1 - MAZE_GO_STRAIGHT`` per step, until
+    ``wall_density`` of the cells are blocked. Cells at (even row, even column) stay free,
+    so corridors are one cell wide; walls may close a room off, which instance sampling
+    handles by drawing from the largest free component.
+    """
+    if not 0.0 <= wall_density < 0.75:  # posts and connectors are 3/4 of the cells at most
+        raise ValueError(f"a maze's wall density must be in [0, 0.75), got {wall_density}")
+    if height < 3 or width < 3:
+        raise ValueError(f"a maze needs at least 3x3 cells, got {height}x{width}")
+    obstacles = np.zeros((height, width), dtype=bool)
+    target = int(round(wall_density * height * width))
+    posts_r, posts_c = np.arange(1, height, 2), np.arange(1, width, 2)
+    directions = np.array([(-1, 0), (1, 0), (0, -1), (0, 1)])
+    # every attempt blocks at least its post unless it was blocked already; bound the loop
+    for _ in range(50 * height * width):
+        if obstacles.sum() >= target:
+            break
+        r, c = int(rng.choice(posts_r)), int(rng.choice(posts_c))
+        dr, dc = directions[rng.integers(4)]
+        obstacles[r, c] = True
+        for _step in range(int(rng.integers(1, MAZE_MAX_WALL_STEPS + 1))):
+            for k in (1, 2):  # the connector, then the next post
+                if 0 <= r + k * dr < height and 0 <= c + k * dc < width:
+                    obstacles[r + k * dr, c + k * dc] = True
+            r, c = r + 2 * dr, c + 2 * dc
+            if not (0 <= r < height and 0 <= c < width):
+                break
+            if rng.random() > MAZE_GO_STRAIGHT:
+                dr, dc = (dc, dr) if rng.random() < 0.5 else (-dc, -dr)
+    return obstacles
 
 
 def _neighbours(cell: int, height: int, width: int):

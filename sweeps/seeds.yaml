@@ -1,0 +1,24 @@
+# The paper's claims with seeds (issue 9): the eight learned methods of Figs 5-6, SPEC §2's
+# observation and naive shield, trained with 3 seeds each (`experiment=cpu`, ~10-25 minutes
+# a run on one core: ~3 hours for the 24 runs, 2 at a time). Checkpoints are chosen by
+# sampled execution (softmax actions, naive shield); tokf-evaluate runs argmax and sampled.
+#   tokf-train --config-dir sweeps --config-name seeds                # resumable: rerun it
+#   tokf-evaluate --config-dir sweeps --config-name seeds_eval        # then tokf-report
+# Runs: outputs/runs/cpu-<graph>-k<K>-seed<S>/ (seed 0 is what tokf/zoo ships).
+defaults:
+  - train_base
+  - _self_
+
+run_name: ${experiment_name}-${model.graph}-k${model.hops}${recipe_suffix}-seed${seed}
+execution:
+  action_selection: sample
+
+hydra:
+  sweep:
+    dir: outputs/hydra/seeds/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    grid_params:
+      seed: 0,1,2
+    list_params:   # zipped: eight methods, longest runs first
+      model: [tokf_sage, sage, gso, tokf_sage, sage, tokf_sage, sage, cnn_only]
+      model.hops: [3, 3, 3, 2, 2, 1, 1, 1]
