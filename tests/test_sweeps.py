@@ -34,7 +34,18 @@ def composed(command: str, name: str) -> dict:
 
 def test_every_sweep_file_is_listed_here():
     files = {p.stem for p in SWEEPS.glob("*.yaml")} - {"train_base"}
-    assert files == set(TRAINING) | set(EVALUATION) | {"seeds_eval"}
+    assert files == set(TRAINING) | set(EVALUATION) | {"seeds_eval", "execution_select"}
+
+
+def test_execution_parameters_are_selected_on_validation_maps():
+    job = composed("tokf-evaluate", "execution_select")
+    grid = job["hydra"]["sweeper"]["grid_params"]
+    data = yaml.safe_load((REPO / "conf" / "data" / f"{job['eval_data']}.yaml").read_text())
+    splits = grid["split"].split(",")
+    assert set(splits) <= set(data["splits"]) and all(s.startswith("valid") for s in splits)
+    assert job["execution"]["shield"] == "pibt" and job["execution"]["action_selection"] == "argmax"
+    assert {"execution.stuck_steps", "execution.temperature"} <= set(grid)
+    assert "${execution.stuck_steps}" in job["out_dir"] and "${split}" in job["out_dir"]
 
 
 def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():

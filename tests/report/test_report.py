@@ -243,6 +243,17 @@ def test_lever_study_is_tabled_per_planner_and_execution(eval_dir, tmp_path):
     assert (tmp_path / "report" / "levers.csv").is_file()
 
 
+def test_execution_selection_is_tabled_per_setting(eval_dir, tmp_path):
+    root = eval_dir
+    write_eval(root, "select", "valid_040", "tokf_sage_k3_ctg-k3-t3.0", [1, 1, 1, 0], extra=4)
+    write_eval(root, "select", "valid_010", "tokf_sage_k3_ctg-k3-t3.0", [1, 1, 1, 1], extra=2)
+    readme = build_report(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
+    section = readme.read_text().split("## Execution parameters")[1].split("\n## ")[0]
+    row = next(line for line in section.splitlines() if "tokf_sage_k3_ctg-k3-t3.0" in line)
+    # 10 robots: extras 2, 4, 6, 8 -> 0.05; 40 robots: 4, 8, 12 of the successful -> 0.08
+    assert row.split("|")[2:4] == [" 1.00 / 0.050 ", " 0.75 / 0.080 "]
+
+
 def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_path):
     root = eval_dir
     # TOKF K=3: seeds at 1.0, 1.0, 0.75; GraphSAGE K=3: 0.25, 0.25, 0.5 -> a clear gap.

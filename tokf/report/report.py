@@ -192,6 +192,32 @@ def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
     )
 
 
+def _by_robots(summary: pd.DataFrame) -> pd.DataFrame:
+    """Methods (rows) x robot counts (columns) of "success rate / flowtime increase" cells."""
+    summary = summary.assign(
+        cell=[
+            f"{sr:.2f} / {fi:.3f}" if pd.notna(fi) else f"{sr:.2f} / -"
+            for sr, fi in zip(summary["success_rate"], summary["flowtime_increase"])
+        ]
+    )
+    return summary.pivot(index="method", columns="num_agents", values="cell")
+
+
+def _selection_section(eval_dir: str | Path, out_dir: Path) -> str | None:
+    """Execution parameters chosen on a selection set (``sweeps/execution_select.yaml``)."""
+    cases = results.load_evaluations(eval_dir, "select")
+    if cases.empty:
+        return None
+    table = _by_robots(results.summarize_cases(cases, ["method", "num_agents"]))
+    table.columns = [f"{c} robots" for c in table.columns]
+    return (
+        "## Execution parameters, chosen on a selection set (`sweeps/execution_select.yaml`)\n\n"
+        "`pibt_unstuck`'s loop length k and temperature T per planner (`<policy>-k<k>-t<T>`) "
+        "on `data=mixed`'s validation splits, maps that no test set shares: success rate / "
+        "flowtime increase.\n\n" + _write_table(table, out_dir, "execution_select", "s") + "\n"
+    )
+
+
 def _levers_section(
     eval_dir: str | Path, out_dir: Path, levers_data: str, agents_data: str
 ) -> str | None:
@@ -204,12 +230,7 @@ def _levers_section(
     if not baseline.empty:
         pibt = baseline[(baseline["method"] == "pibt") & baseline["split"].isin(cases["split"])]
         cases = pd.concat([cases, pibt.assign(method="pibt-pibt")], ignore_index=True)
-    summary = results.summarize_cases(cases, ["method", "num_agents"])
-    summary["cell"] = [
-        f"{sr:.2f} / {fi:.3f}" if pd.notna(fi) else f"{sr:.2f} / -"
-        for sr, fi in zip(summary["success_rate"], summary["flowtime_increase"])
-    ]
-    table = summary.pivot(index="method", columns="num_agents", values="cell")
+    table = _by_robots(results.summarize_cases(cases, ["method", "num_agents"]))
     split = table.index.str.rsplit("-", n=1)
     table.index = pd.MultiIndex.from_tuples(
         [(parts[0], parts[1] if len(parts) > 1 else "") for parts in split],
@@ -524,6 +545,9 @@ def build_report(
     levers = _levers_section(eval_dir, out_dir, "levers", agents_data)
     if levers:
         sections.append(levers)
+    selection = _selection_section(eval_dir, out_dir)
+    if selection:
+        sections.append(selection)
     scale = _scale_section(eval_dir, out_dir, scale_data)
     if scale:
         sections.append(scale)
