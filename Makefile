@@ -23,11 +23,14 @@ pogema: install
 
 # The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA, PIBT
 # and the expert evaluated on it, the comparison table, Figs 5-6, an animation of the best
-# planner (cnn_only_ctg_long at this scale), the report.
+# planner (tokf_sage_k3_ctg_mixed with its best execution, pibt_unstuck), the report.
+BEST := tokf_sage_k3_ctg_mixed
 demo: install
 	$(BIN)/tokf-generate data=demo
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo
-	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/cnn_only_ctg_long \
+	$(BIN)/tokf-evaluate policy=$(BEST) execution=pibt_unstuck progress=false \
+		instances=outputs/data/demo/agents_040 out_dir=outputs/eval/demo_best/$(BEST)-pibt_unstuck
+	$(BIN)/tokf-animate eval_dir=outputs/eval/demo_best/$(BEST)-pibt_unstuck \
 		out_file=outputs/report/animation.gif
 	$(BIN)/tokf-report agents_data=demo
 

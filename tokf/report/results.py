@@ -45,6 +45,9 @@ METHODS: dict[str, Method] = {
     "tokf_sage_k3_ctg_long": Method(
         "TOKF-GraphSAGE (K=3) + cost-to-go, 30,000 cases", "tokf_sage", 3
     ),
+    "tokf_sage_k3_ctg_mixed": Method(
+        "TOKF-GraphSAGE (K=3) + cost-to-go, fine-tuned on crowds", "tokf_sage", 3
+    ),
 }
 LEARNED = [name for name, m in METHODS.items() if m.family not in ("reference", "baseline")]
 LEARNED[:0] = ["cnn_only", "cnn_only_ctg", "cnn_only_ctg_long"]
