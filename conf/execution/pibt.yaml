@@ -4,3 +4,4 @@ shield: pibt
 temperature: null
 stuck_steps: null
 hold_goal: null
+give_way: null

@@ -6,3 +6,4 @@ shield: pibt
 temperature: 3.0
 stuck_steps: 3
 hold_goal: null
+give_way: null

@@ -5,3 +5,4 @@ shield: pibt
 temperature: null
 stuck_steps: null
 hold_goal: true
+give_way: null

@@ -19,6 +19,8 @@ EXECUTIONS = [
     {"action_selection": "sample", "shield": "pibt"},
     {"action_selection": "argmax", "shield": "pibt", "stuck_steps": 3, "temperature": 3.0},
     {"action_selection": "sample", "shield": "pibt", "hold_goal": True},
+    {"action_selection": "sample", "shield": "pibt", "give_way": True},
+    {"action_selection": "argmax", "shield": "pibt", "give_way": True, "stuck_steps": 3},
 ]
 
 
@@ -91,6 +93,21 @@ def test_hold_goal_keeps_a_robot_home_unless_pushed() -> None:
         policy.reset(obstacles, goals)
         action = policy.act(np.array([[[1, 1]]]))
         assert (action[0, 0] != IDLE) == moves
+
+
+def test_a_pushed_robot_gives_way_rather_than_stepping_onto_its_pushers_goal() -> None:
+    from tokf.world.pibt import pibt_case
+
+    # A (cell 0, first to decide) wants cell 1, where B stands; B prefers cell 2, A's goal,
+    # then cell 3, then staying.
+    candidates = [[(4, 1), (IDLE, 0)], [(1, 2), (2, 3), (IDLE, 1)]]
+    assert pibt_case(candidates, [0, 1], [0, 1]) == [4, 1]  # B onto A's goal
+    assert pibt_case(candidates, [0, 1], [0, 1], avoid=[2, 7]) == [4, 2]  # B aside
+    # Only pushed robots give way: B deciding on its own still takes its first choice, and
+    # a pushed robot with nowhere else to go still uses the pusher's goal.
+    assert pibt_case(candidates, [0, 1], [1, 0], avoid=[2, 7])[1] == 1
+    cornered = [[(4, 1), (IDLE, 0)], [(1, 2), (IDLE, 1)]]
+    assert pibt_case(cornered, [0, 1], [0, 1], avoid=[2, 7]) == [4, 1]
 
 
 def test_sampling_follows_the_softmax_and_is_seeded_per_case() -> None:

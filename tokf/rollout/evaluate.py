@@ -416,6 +416,8 @@ def method_label(policy: str, runner) -> str:
         parts.append(f"unstuck {execution.stuck_steps} T{execution.temperature:g}")
     if execution.hold_goal:
         parts.append("hold goal")
+    if execution.give_way:
+        parts.append("give way")
     return f"{name} ({', '.join(parts)})"
 
 

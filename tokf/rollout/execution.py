@@ -22,6 +22,11 @@ Two composable choices, recorded with every evaluation:
   loops above are made of: measured, it changes little on its own (argmax + PIBT at 40
   robots: 0.88 success either way). (With the naive shield a holding robot is never moved.)
 
+- ``give_way`` (with ``pibt``): a robot pushed by another tries every other cell before the
+  pusher's goal (:func:`tokf.world.pibt.pibt_case`), so that two robots whose ways home cross
+  each other's goals stop pushing each other onto them in turn, the livelock behind most
+  failures at 48-64 agents inside POGEMA.
+
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``.
 """
@@ -51,6 +56,7 @@ class Execution:
     seed: int = 0
     stuck_steps: int = 0
     hold_goal: bool = False
+    give_way: bool = False
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -153,6 +159,7 @@ class ScoredPolicy(BatchAxisPolicy):
         rankings = np.argsort(-keys, axis=-1, kind="stable")
         on_goal = (positions == self.goals).all(-1)
         self._priorities = update_priorities(self._priorities, self._epsilon, on_goal)
-        actions = pibt_moves(self.obstacles, positions, rankings, self._priorities)
+        goals = self.goals if execution.give_way else None
+        actions = pibt_moves(self.obstacles, positions, rankings, self._priorities, goals)
         self.overridden = actions != rankings[..., 0]
         return actions

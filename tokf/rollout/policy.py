@@ -192,6 +192,7 @@ def load_policy(
     seed: int | None = None,
     stuck_steps: int | None = None,
     hold_goal: bool | None = None,
+    give_way: bool | None = None,
 ) -> LearnedPolicy | ExpertPolicy | OrcaPolicy | PibtPolicy:
     """A ready policy: ``"expert"``, ``"orca"`` (discrete ORCA with its defaults, see
     :mod:`tokf.rollout.orca`), ``"pibt"`` (the greedy PIBT baseline, :mod:`tokf.rollout.pibt`),
@@ -199,7 +200,8 @@ def load_policy(
 
     The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
     ``action_selection`` (``argmax``/``sample``), ``shield`` (``naive``/``pibt``),
-    ``temperature`` and ``seed`` override the execution a policy file carries (argmax + naive
+    ``temperature``, ``stuck_steps``, ``hold_goal``, ``give_way`` and ``seed`` override the
+    execution a policy file carries (argmax + naive
     where it carries none; see :mod:`tokf.rollout.execution`); they apply to learned policies
     and to ``"pibt"``. ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a
     SAGE-family policy picks neighbours at evaluation.
@@ -210,6 +212,7 @@ def load_policy(
         "temperature": temperature,
         "stuck_steps": stuck_steps,
         "hold_goal": hold_goal,
+        "give_way": give_way,
         "seed": seed,
     }
     name = str(name_or_path)

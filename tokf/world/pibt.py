@@ -51,12 +51,14 @@ def pibt_moves(
     positions: np.ndarray,
     rankings: np.ndarray,
     priorities: np.ndarray,
+    goals: np.ndarray | None = None,
 ) -> np.ndarray:
     """``B x N`` actions of one PIBT step.
 
     ``obstacles`` ``B x H x W``; ``positions`` ``B x N x 2`` (pairwise distinct per case);
     ``rankings`` ``B x N x 5``: each agent's actions, most preferred first (actions into
     obstacles or off the map are skipped wherever they stand); ``priorities`` ``B x N``.
+    ``goals`` (``B x N x 2``, optional): pushed agents give way, see :func:`pibt_case`.
     """
     obstacles = np.asarray(obstacles, dtype=bool)
     positions = np.asarray(positions, dtype=np.int64)
@@ -68,6 +70,7 @@ def pibt_moves(
     cell = target[..., 0] * width + target[..., 1]
     here = positions[..., 0] * width + positions[..., 1]
     order = np.argsort(-priorities, axis=1, kind="stable")
+    goal_cells = None if goals is None else goals[..., 0] * width + goals[..., 1]
     actions = np.full((batch, num_agents), IDLE, dtype=np.int64)
     # A push chain can be as long as the team: let the recursion go that deep.
     limit = sys.getrecursionlimit()
@@ -80,14 +83,20 @@ def pibt_moves(
                     rankings[case].tolist(), cell[case].tolist(), valid_ranked[case].tolist()
                 )
             ]
-            actions[case] = pibt_case(candidates, here[case].tolist(), order[case].tolist())
+            avoid = None if goal_cells is None else goal_cells[case].tolist()
+            actions[case] = pibt_case(
+                candidates, here[case].tolist(), order[case].tolist(), avoid
+            )
     finally:
         sys.setrecursionlimit(limit)
     return actions
 
 
 def pibt_case(
-    candidates: list[list[tuple[int, int]]], here: list[int], order: list[int]
+    candidates: list[list[tuple[int, int]]],
+    here: list[int],
+    order: list[int],
+    avoid: list[int] | None = None,
 ) -> list[int]:
     """One case's PIBT step: the action of every agent.
 
@@ -96,13 +105,25 @@ def pibt_case(
     agent, decreasing priority). An agent with one candidate is held to it where it can be,
     which is how LaCAM imposes its constraints (:mod:`tokf.expert.lacam`). Call with the
     recursion limit above ``2 N`` (:func:`pibt_moves` sets it).
+
+    ``avoid[i]`` (optional; each agent's goal cell): an agent pushed by ``i`` tries every other
+    cell before ``avoid[i]`` ("give way"): it steps aside rather than onto the goal of the one
+    pushing it, which breaks the livelock of two robots whose ways home cross each other's
+    goals (each pushed onto the other's goal, in turn, for ever). The pusher tells its
+    goal to the adjacent robot it pushes: still a message between neighbours only.
     """
     occupant = {cell: agent for agent, cell in enumerate(here)}
     claimed: dict[int, int] = {}  # cell -> the agent that will stand there next step
     chosen = [-1] * len(here)
 
     def decide(agent: int, parent: int) -> bool:
-        for action, cell in candidates[agent]:
+        options = candidates[agent]
+        if avoid is not None and parent >= 0:
+            blocked = avoid[parent]
+            options = [o for o in options if o[1] != blocked] + [
+                o for o in options if o[1] == blocked
+            ]
+        for action, cell in options:
             if cell in claimed or (parent >= 0 and cell == here[parent]):
                 continue
             claimed[cell] = agent

@@ -1,0 +1,8 @@
+# execution=pibt_unstuck_give_way: pibt_unstuck (argmax + PIBT, hot sample when looping), and
+# pushed robots give way (see sampled_pibt_give_way)
+action_selection: argmax
+shield: pibt
+temperature: 3.0
+stuck_steps: 3
+hold_goal: null
+give_way: true
