@@ -28,5 +28,5 @@ hydra:
   sweeper:
     grid_params:
       # slowest first, so the two workers finish together
-      policy: tokf_sage_k3,sage_k3,gso_k3,tokf_sage_k2,sage_k2,tokf_sage_k1,sage_k1,cnn_only,tokf_sage_k3_ctg_mixed,tokf_sage_k3_ctg_long,tokf_sage_k3_ctg,sage_k3_ctg,cnn_only_ctg_long,cnn_only_ctg,orca,pibt,expert
+      policy: tokf_sage_k3_long,tokf_sage_k3,sage_k3,gso_k3,tokf_sage_k2,sage_k2,tokf_sage_k1,sage_k1,cnn_only,tokf_sage_k3_ctg_mixed,tokf_sage_k3_ctg_long,tokf_sage_k3_ctg,sage_k3_ctg,cnn_only_ctg_long,cnn_only_ctg,orca,pibt,expert
       split: agents_060,agents_050,agents_040,agents_030,agents_020,agents_010

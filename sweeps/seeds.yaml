@@ -4,7 +4,8 @@
 # sampled execution (softmax actions, naive shield); tokf-evaluate runs argmax and sampled.
 #   tokf-train --config-dir sweeps --config-name seeds                # resumable: rerun it
 #   tokf-evaluate --config-dir sweeps --config-name seeds_eval        # then tokf-report
-# Runs: outputs/runs/cpu-<graph>-k<K>-seed<S>/ (seed 0 is what tokf/zoo ships).
+#   ... experiment=cpu_long     # the paper's 30,000 cases: ~75 min a run on one core (a GPU job)
+# Runs: outputs/runs/<experiment>-<graph>-k<K>-seed<S>/; seeds_eval takes experiment= likewise.
 defaults:
   - train_base
   - _self_

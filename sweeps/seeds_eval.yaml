@@ -1,5 +1,6 @@
 # Every run of sweeps/seeds.yaml on its test split, argmax and sampled (2 jobs at a time):
 #   tokf-evaluate --config-dir sweeps --config-name seeds_eval
+#   tokf-evaluate --config-dir sweeps --config-name seeds_eval experiment=cpu_long eval_data=paper
 # Each job writes outputs/eval/seeds/<split>/<run>-<execution>/; tokf-report's "Seeds"
 # section gives mean and spread over seeds per method and execution.
 defaults:
@@ -8,14 +9,15 @@ defaults:
   - override hydra/sweeper: list
   - override hydra/launcher: joblib
 
-experiment: cpu
+experiment: cpu        # the training runs' experiment_name
+eval_data: cpu         # the dataset whose test split they are judged on
 graph: tokf_sage
 hops: 3
 train_seed: 0
 run: ${experiment}-${graph}-k${hops}-seed${train_seed}
 split: test
 policy: outputs/runs/${run}/policy.pt
-instances: outputs/data/${experiment}/${split}
+instances: outputs/data/${eval_data}/${split}
 out_dir: outputs/eval/seeds/${split}/${run}-${hydra:runtime.choices.execution}
 threads: 1
 progress: false

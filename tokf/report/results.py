@@ -37,6 +37,8 @@ METHODS: dict[str, Method] = {
     "gso_k3": Method("GNN-GSO (K=3)", "gso", 3),
     **{f"sage_k{k}": Method(f"GraphSAGE (K={k})", "sage", k) for k in (1, 2, 3)},
     **{f"tokf_sage_k{k}": Method(f"TOKF-GraphSAGE (K={k})", "tokf_sage", k) for k in (1, 2, 3)},
+    # The paper's recipe at the paper's data size (experiment=cpu_long), chosen by sampled runs.
+    "tokf_sage_k3_long": Method("TOKF-GraphSAGE (K=3), 30,000 cases", "tokf_sage", 3),
     # The new planners (recipe=ctg): cost-to-go channel, sampled PIBT execution, DAgger.
     "cnn_only_ctg": Method("CNN-only + cost-to-go", "baseline"),
     "sage_k3_ctg": Method("GraphSAGE (K=3) + cost-to-go", "sage", 3),
