@@ -212,9 +212,10 @@ def _selection_section(eval_dir: str | Path, out_dir: Path) -> str | None:
     table.columns = [f"{c} robots" for c in table.columns]
     return (
         "## Execution parameters, chosen on a selection set (`sweeps/execution_select.yaml`)\n\n"
-        "`pibt_unstuck`'s loop length k and temperature T per planner (`<policy>-k<k>-t<T>`) "
-        "on `data=mixed`'s validation splits, maps that no test set shares: success rate / "
-        "flowtime increase.\n\n" + _write_table(table, out_dir, "execution_select", "s") + "\n"
+        "`pibt_unstuck`'s loop length k and temperature T per planner (`<policy>-k<k>-t<T>`), "
+        "and whole executions beside them (`<policy>-<execution>`), on `data=mixed`'s "
+        "validation splits, maps that no test set shares: success rate / flowtime increase."
+        "\n\n" + _write_table(table, out_dir, "execution_select", "s") + "\n"
     )
 
 
