@@ -20,7 +20,13 @@ from tokf.bench.train import rollout_throughput
 from tokf.rollout.policy import load_policy
 
 SETTINGS = ((10, 256, 20), (100, 16, 32))  # agents, cases, map side
-EXECUTIONS = (("argmax", "naive"), ("sample", "naive"), ("argmax", "pibt"), ("sample", "pibt"))
+EXECUTIONS = (  # action selection, shield, give_way
+    ("argmax", "naive", False),
+    ("sample", "naive", False),
+    ("argmax", "pibt", False),
+    ("sample", "pibt", False),
+    ("sample", "pibt", True),
+)
 
 
 def main(argv: list[str]) -> None:
@@ -30,17 +36,20 @@ def main(argv: list[str]) -> None:
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     print(f"agent-steps/s over {args.steps} steps (median of 3), torch threads {args.threads}")
-    print(f"{'policy':<14}{'execution':<16}{'setting':<28}{'agent-steps/s':>14}{'ratio':>8}")
+    print(f"{'policy':<14}{'execution':<22}{'setting':<28}{'agent-steps/s':>14}{'ratio':>8}")
     for agents, cases, size in SETTINGS:
         setting = f"{agents} agents x {cases} cases, {size}x{size}"
         base = None
-        for selection, shield in EXECUTIONS:
-            policy = load_policy("tokf_sage_k3", action_selection=selection, shield=shield)
+        for selection, shield, give_way in EXECUTIONS:
+            policy = load_policy(
+                "tokf_sage_k3", action_selection=selection, shield=shield, give_way=give_way
+            )
             rate = rollout_throughput(agents, cases, size, args.steps, policy)
             base = base or rate
+            label = f"{selection}+{shield}" + ("+give_way" if give_way else "")
             print(
-                f"{'tokf_sage_k3':<14}{selection + '+' + shield:<16}{setting:<28}"
+                f"{'tokf_sage_k3':<14}{label:<22}{setting:<28}"
                 f"{rate:>14,.0f}{rate / base:>7.2f}x"
             )
         rate = rollout_throughput(agents, cases, size, args.steps, load_policy("pibt"))
-        print(f"{'pibt':<14}{'argmax+pibt':<16}{setting:<28}{rate:>14,.0f}{rate / base:>7.2f}x")
+        print(f"{'pibt':<14}{'argmax+pibt':<22}{setting:<28}{rate:>14,.0f}{rate / base:>7.2f}x")
