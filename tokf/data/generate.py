@@ -74,9 +74,9 @@ def generate_shard(spec: DatasetSpec, shard: ShardSpec) -> tuple[dict[str, np.nd
     """Generate one shard's arrays and its (non-deterministic) runtime statistics."""
     split = shard.split
     maps, cases = [], []
+    draw = GridMap.maze if split.map_kind == "maze" else GridMap.random
     for map_index in range(shard.first_map, shard.first_map + shard.num_maps):
         rng = map_rng(spec.seed, split, map_index)
-        draw = GridMap.maze if split.map_kind == "maze" else GridMap.random
         grid = draw(split.height, split.width, split.obstacle_density, rng)
         while grid.largest_component().sum() < 2 * split.num_agents:
             grid = draw(split.height, split.width, split.obstacle_density, rng)

@@ -6,6 +6,8 @@ import hashlib
 import json
 from dataclasses import asdict, dataclass, field, fields
 
+from tokf.world.grid import MAZE_MAX_DENSITY
+
 SPLIT_OVERRIDES = ("height", "width", "obstacle_density", "num_agents", "cases_per_map")
 OPTIONAL_OVERRIDES = ("map_kind",)  # settable for all splits or per split; has a default
 MAP_KINDS = ("random", "maze")
@@ -154,10 +156,10 @@ class DatasetSpec:
                     f"split '{split.name}': map_kind must be one of {MAP_KINDS}, "
                     f"got {split.map_kind!r}"
                 )
-            if split.map_kind == "maze" and not split.obstacle_density < 0.75:
+            if split.map_kind == "maze" and not split.obstacle_density < MAZE_MAX_DENSITY:
                 raise DatasetSpecError(
                     f"split '{split.name}': a maze's obstacle_density (its walls) must be "
-                    f"below 0.75"
+                    f"below {MAZE_MAX_DENSITY}"
                 )
             if split.num_agents > split.height * split.width // 2:
                 raise DatasetSpecError(

@@ -21,7 +21,6 @@ Two composable choices, recorded with every evaluation:
   Under the PIBT shield a higher-priority robot can still push it away, which is what the
   loops above are made of: measured, it changes little on its own (argmax + PIBT at 40
   robots: 0.88 success either way). (With the naive shield a holding robot is never moved.)
-
 - ``give_way`` (with ``pibt``): a robot pushed by another tries every other cell before the
   pusher's goal (:func:`tokf.world.pibt.pibt_case`), so that two robots whose ways home cross
   each other's goals stop pushing each other onto them in turn, the livelock behind most
@@ -148,8 +147,8 @@ class ScoredPolicy(BatchAxisPolicy):
             noise = np.stack([rng.gumbel(size=scores.shape[1:]) for rng in self._rngs])
             sampled = scores / execution.temperature + noise
             scores = sampled if sampling else np.where(stuck[..., None], sampled, scores)
+        on_goal = (positions == self.goals).all(-1)
         if execution.hold_goal:
-            on_goal = (positions == self.goals).all(-1)
             scores = np.where(on_goal[..., None] & (np.arange(5) == IDLE), np.inf, scores)
         if execution.shield == "naive":
             self.overridden = None
@@ -157,7 +156,6 @@ class ScoredPolicy(BatchAxisPolicy):
         valid = valid_targets(self.obstacles, positions)
         keys = np.where(valid, scores, -np.inf)
         rankings = np.argsort(-keys, axis=-1, kind="stable")
-        on_goal = (positions == self.goals).all(-1)
         self._priorities = update_priorities(self._priorities, self._epsilon, on_goal)
         goals = self.goals if execution.give_way else None
         actions = pibt_moves(self.obstacles, positions, rankings, self._priorities, goals)

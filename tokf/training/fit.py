@@ -63,11 +63,9 @@ def warm_start(module: ImitationModule, init_from: str | Path) -> None:
         for key in ARCHITECTURE_KEYS
         if _plain(build.get(key)) != _plain(ours.get(key))
     ]
-    if world.get("obs_radius", 5) != module.hparams.obs_radius:
-        differ.append(
-            f"obs_radius: {world.get('obs_radius', 5)} in {path.name}, "
-            f"{module.hparams.obs_radius} here"
-        )
+    radius = world.get("obs_radius", 5)  # files that predate the key used the default
+    if radius != module.hparams.obs_radius:
+        differ.append(f"obs_radius: {radius} in {path.name}, {module.hparams.obs_radius} here")
     if differ:
         raise ValueError(f"init_from={init_from}: the model does not match ({'; '.join(differ)})")
     module.policy.load_state_dict(payload["state_dict"])

@@ -220,6 +220,7 @@ def random_obstacles(
     return rng.random((height, width)) < obstacle_density
 
 
+MAZE_MAX_DENSITY = 0.75  # posts and connectors, the cells a wall can take, are 3/4 of a maze
 MAZE_MAX_WALL_STEPS = 4  # a wall grows at most this many lattice steps (2 cells each)
 MAZE_GO_STRAIGHT = 0.75  # the chance that a growing wall keeps its direction at each step
 
@@ -236,8 +237,10 @@ def maze_obstacles(
     so corridors are one cell wide; walls may close a room off, which instance sampling
     handles by drawing from the largest free component.
     """
-    if not 0.0 <= wall_density < 0.75:  # posts and connectors are 3/4 of the cells at most
-        raise ValueError(f"a maze's wall density must be in [0, 0.75), got {wall_density}")
+    if not 0.0 <= wall_density < MAZE_MAX_DENSITY:
+        raise ValueError(
+            f"a maze's wall density must be in [0, {MAZE_MAX_DENSITY}), got {wall_density}"
+        )
     if height < 3 or width < 3:
         raise ValueError(f"a maze needs at least 3x3 cells, got {height}x{width}")
     obstacles = np.zeros((height, width), dtype=bool)
