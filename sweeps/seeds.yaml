@@ -18,8 +18,10 @@ hydra:
   sweep:
     dir: outputs/hydra/seeds/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
-    grid_params:
-      seed: 0,1,2
-    list_params:   # zipped: eight methods, longest runs first
-      model: [tokf_sage, sage, gso, tokf_sage, sage, tokf_sage, sage, cnn_only]
-      model.hops: [3, 3, 3, 2, 2, 1, 1, 1]
+    # Zipped, 24 runs in the order they matter most: TOKF and GraphSAGE at K=3, 2, 1 for
+    # seed 0, 1, 2 (the claims), then GSO K=3 and CNN-only for each seed (the context), so
+    # a sweep cut short still holds whole seeds of the comparison.
+    list_params:
+      model: [tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, gso, cnn_only, gso, cnn_only, gso, cnn_only]
+      model.hops: [3, 3, 2, 2, 1, 1, 3, 3, 2, 2, 1, 1, 3, 3, 2, 2, 1, 1, 3, 1, 3, 1, 3, 1]
+      seed: [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 0, 0, 1, 1, 2, 2]

@@ -51,16 +51,19 @@ def test_execution_parameters_are_selected_on_validation_maps():
 def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():
     train = composed("tokf-train", "seeds")
     evaluate = composed("tokf-evaluate", "seeds_eval")
-    lists, grid = (train["hydra"]["sweeper"][k] for k in ("list_params", "grid_params"))
+    lists = train["hydra"]["sweeper"]["list_params"]
     graphs = [
         yaml.safe_load((REPO / "conf" / "model" / f"{m}.yaml").read_text())["graph"]
         for m in lists["model"]
     ]
-    trained = {
-        f"cpu-{g}-k{k}-seed{s}"
-        for g, k in zip(graphs, lists["model.hops"])
-        for s in str(grid["seed"]).split(",")
-    }
+    runs = [
+        f"cpu-{g}-k{k}-seed{s}" for g, k, s in zip(graphs, lists["model.hops"], lists["seed"])
+    ]
+    trained = set(runs)
+    assert len(runs) == len(trained)
+    # The claims' runs (TOKF and GraphSAGE, every K and seed) come before the context's.
+    claims = [r for r in runs if "-tokf_sage-" in r or "-sage-" in r]
+    assert runs[: len(claims)] == claims and len(claims) == 18
     assert train["run_name"].endswith("-seed${seed}")
     assert train["execution"]["action_selection"] == "sample" and train["recipe_suffix"] == ""
     e_lists, e_grid = (evaluate["hydra"]["sweeper"][k] for k in ("list_params", "grid_params"))

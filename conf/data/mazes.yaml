@@ -6,6 +6,8 @@
 # 32-robot one within its budget, ECBS (w = 1.1) hardly more; LaCAM solves most, with sums of
 # costs 1.1-2.5x the lower bound (1.5-1.9x at 32 robots), so the expert for crowded mazes is the
 # open problem: labels that far from optimal teach detours. Cases record their solver.
+# LaCAM with swap (solver.swap, LaCAM2's generator): 32 robots 6/6 solved in 10 s instead of
+# 4/6, 64 robots 3/6 either way but 0.07 s instead of 1.3 s (median), 2026-12-17.
 name: mazes
 map_kind: maze
 height: 20
@@ -20,6 +22,7 @@ solver:
   time_limit: 60
   node_limit: 500      # the budget that decides (deterministic); time is the safety net
   fallback: lacam
+  swap: true           # LaCAM with PIBT with swap
 splits:
   train_008: {num_maps: 300, num_agents: 8}
   train_016: {num_maps: 200, num_agents: 16}

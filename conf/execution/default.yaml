@@ -6,3 +6,4 @@ temperature: null        # sampling temperature (default 1)
 stuck_steps: null        # with argmax: a robot idle this many steps off its goal samples instead
 hold_goal: null         # true: a robot on its goal ranks staying first (PIBT can still push it)
 give_way: null          # true (PIBT): a pushed robot steps anywhere before onto its pusher's goal
+swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

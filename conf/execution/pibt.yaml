@@ -5,3 +5,4 @@ temperature: null
 stuck_steps: null
 hold_goal: null
 give_way: null
+swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

@@ -6,3 +6,4 @@ temperature: null
 stuck_steps: null
 hold_goal: true
 give_way: null
+swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

@@ -6,3 +6,4 @@ temperature: 3.0
 stuck_steps: 3
 hold_goal: null
 give_way: true
+swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

@@ -81,6 +81,12 @@ def test_maze_splits_and_the_fingerprint_of_random_ones():
     assert mazes.splits[0].map_kind == "maze" and mazes.fingerprint() != random.fingerprint()
     arrays, _ = generate_shard(mazes, mazes.shards()[0])
     assert not arrays["maps"][:, 0::2, 0::2].any() and arrays["maps"].any()
+    # LaCAM's swap likewise: off, the fingerprint of datasets made before it; on, another.
+    assert "swap" not in random.to_dict()["solver"]
+    swapped = tiny_spec(solver={"name": "lacam", "swap": True})
+    assert swapped.fingerprint() != tiny_spec(solver={"name": "lacam"}).fingerprint()
+    arrays, _ = generate_shard(swapped, swapped.shards()[0])
+    assert arrays["starts"].shape[0] > 0
 
 
 def test_cases_are_valid_and_optimal(smoke_dataset):

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from tokf.expert import SolverError, SolverTimeout, solve
+from tokf.expert.lacam import solve_lacam
 from tokf.rollout.policy import load_policy
 from tokf.rollout.rollout import rollout
 from tokf.world import GridMap, Instance, pad_paths, sample_instance
@@ -52,6 +53,22 @@ def test_corridor_swap_through_side_pocket():
     solution = solve(instance, "lacam")
     assert_valid(instance, solution)
     assert solution.sum_of_costs >= 11  # CBS's optimum (tests/expert/test_cbs.py)
+
+
+def test_swap_generates_better_configurations_in_corridors():
+    # PIBT with swap as LaCAM's generator (LaCAM2): the two agents back into the pocket in
+    # turn instead of being pushed around, and the plan is CBS's optimum; without it, 13.
+    instance = make(".....\n@@.@@", [(0, 0), (0, 4)], [(0, 4), (0, 0)])
+    plain, swapped = (solve_lacam(instance, swap=swap) for swap in (False, True))
+    assert_valid(instance, swapped)
+    assert swapped.sum_of_costs == 11 < plain.sum_of_costs
+
+
+@pytest.mark.parametrize("num_agents", [16, 32])
+def test_swap_plans_on_mazes_are_valid(num_agents):
+    rng = np.random.default_rng(num_agents)
+    instance = sample_instance(GridMap.maze(20, 20, 0.3, rng), num_agents, rng)
+    assert_valid(instance, solve_lacam(instance, swap=True, time_limit=None, node_limit=20000))
 
 
 def test_unsolvable_instance_is_an_error():

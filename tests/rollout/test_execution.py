@@ -21,6 +21,8 @@ EXECUTIONS = [
     {"action_selection": "sample", "shield": "pibt", "hold_goal": True},
     {"action_selection": "sample", "shield": "pibt", "give_way": True},
     {"action_selection": "argmax", "shield": "pibt", "give_way": True, "stuck_steps": 3},
+    {"action_selection": "argmax", "shield": "pibt", "swap": True},
+    {"action_selection": "sample", "shield": "pibt", "swap": True, "give_way": True},
 ]
 
 
@@ -48,6 +50,9 @@ def test_bad_execution_settings_name_the_problem() -> None:
         Execution.from_dict({"shiled": "pibt"})
     with pytest.raises(ValueError, match="stuck_steps"):
         Execution(stuck_steps=-1)
+    for option in ("give_way", "swap"):
+        with pytest.raises(ValueError, match="shield='pibt'"):
+            Execution(shield="naive", **{option: True})
 
 
 class Oscillate(ScoredPolicy):
@@ -108,6 +113,32 @@ def test_a_pushed_robot_gives_way_rather_than_stepping_onto_its_pushers_goal() -
     assert pibt_case(candidates, [0, 1], [1, 0], avoid=[2, 7])[1] == 1
     cornered = [[(4, 1), (IDLE, 0)], [(1, 2), (IDLE, 1)]]
     assert pibt_case(cornered, [0, 1], [0, 1], avoid=[2, 7]) == [4, 1]
+
+
+# A corridor one cell wide with its only junction at column 3 (a pocket below it). A starts
+# at column 2 with its goal at the closed end (column 0); B at column 1 with its goal at the
+# open end (column 4): they must pass, and only at the junction behind A.
+CORRIDOR = ".....\n###.#"
+
+
+@pytest.mark.parametrize("a_first", [True, False])
+def test_swap_lets_two_robots_pass_in_a_corridor(a_first: bool) -> None:
+    obstacles = GridMap.from_rows(CORRIDOR).obstacles[None]
+    starts, goals = np.array([[0, 2], [0, 1]]), np.array([[0, 0], [0, 4]])
+    order = [0, 1] if a_first else [1, 0]  # who gets the higher tie-break
+    starts, goals = starts[order][None], goals[order][None]
+    outcomes = {
+        swap: rollout(load_policy("pibt", swap=swap), obstacles, starts, goals, np.array([40]))[0]
+        for swap in (False, True)
+    }
+    assert outcomes[True].success
+    assert check_paths(obstacles[0], starts[0], goals[0], outcomes[True].paths) == []
+    if a_first:
+        # Plain PIBT: A pushes B into the dead end and both wait there for ever (A keeps the
+        # higher priority: neither ever reaches its goal). With swap A backs up to the
+        # junction, pulling B, and lets it by.
+        assert not outcomes[False].success
+        assert outcomes[False].agents_on_goal == 0
 
 
 def test_sampling_follows_the_softmax_and_is_seeded_per_case() -> None:

@@ -20,12 +20,13 @@ from tokf.bench.train import rollout_throughput
 from tokf.rollout.policy import load_policy
 
 SETTINGS = ((10, 256, 20), (100, 16, 32))  # agents, cases, map side
-EXECUTIONS = (  # action selection, shield, give_way
-    ("argmax", "naive", False),
-    ("sample", "naive", False),
-    ("argmax", "pibt", False),
-    ("sample", "pibt", False),
-    ("sample", "pibt", True),
+EXECUTIONS = (  # action selection, shield, options
+    ("argmax", "naive", {}),
+    ("sample", "naive", {}),
+    ("argmax", "pibt", {}),
+    ("sample", "pibt", {}),
+    ("sample", "pibt", {"give_way": True}),
+    ("sample", "pibt", {"give_way": True, "swap": True}),
 )
 
 
@@ -40,16 +41,19 @@ def main(argv: list[str]) -> None:
     for agents, cases, size in SETTINGS:
         setting = f"{agents} agents x {cases} cases, {size}x{size}"
         base = None
-        for selection, shield, give_way in EXECUTIONS:
+        for selection, shield, options in EXECUTIONS:
             policy = load_policy(
-                "tokf_sage_k3", action_selection=selection, shield=shield, give_way=give_way
+                "tokf_sage_k3", action_selection=selection, shield=shield, **options
             )
             rate = rollout_throughput(agents, cases, size, args.steps, policy)
             base = base or rate
-            label = f"{selection}+{shield}" + ("+give_way" if give_way else "")
+            label = "+".join([selection, shield, *options])
             print(
                 f"{'tokf_sage_k3':<14}{label:<22}{setting:<28}"
                 f"{rate:>14,.0f}{rate / base:>7.2f}x"
             )
-        rate = rollout_throughput(agents, cases, size, args.steps, load_policy("pibt"))
-        print(f"{'pibt':<14}{'argmax+pibt':<22}{setting:<28}{rate:>14,.0f}{rate / base:>7.2f}x")
+        for swap in (False, True):
+            policy = load_policy("pibt", swap=swap)
+            rate = rollout_throughput(agents, cases, size, args.steps, policy)
+            label = "argmax+pibt" + ("+swap" if swap else "")
+            print(f"{'pibt':<14}{label:<22}{setting:<28}{rate:>14,.0f}{rate / base:>7.2f}x")

@@ -59,6 +59,7 @@ def _solve_case(grid: GridMap, split: SplitSpec, spec: DatasetSpec, rng: np.rand
                     time_limit=settings.time_limit,
                     node_limit=settings.node_limit,
                     weight=settings.weight,
+                    swap=settings.swap,
                 )
                 return instance, solution, redraw
             except SolverError as error:

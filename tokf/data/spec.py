@@ -31,6 +31,7 @@ class SolverSettings:
     node_limit: int | None = 20_000
     fallback: str | None = None
     weight: float = 1.1
+    swap: bool = False  # LaCAM generates configurations with PIBT with swap (LaCAM2's)
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,8 @@ class DatasetSpec:
         for split in config["splits"]:  # random maps as before map_kind: same fingerprint
             if split["map_kind"] == "random":
                 del split["map_kind"]
+        if not config["solver"]["swap"]:  # likewise datasets made before LaCAM's swap
+            del config["solver"]["swap"]
         return config
 
     def fingerprint(self) -> str:

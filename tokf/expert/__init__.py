@@ -32,6 +32,7 @@ def solve(
     time_limit: float | None = 30.0,
     node_limit: int | None = None,
     weight: float = 1.1,
+    swap: bool = False,
 ) -> Solution:
     """Plan conflict-free paths for every agent of ``instance``.
 
@@ -39,7 +40,8 @@ def solve(
     ``weight`` times the optimum); ``"lacam"`` is complete with no bound on cost, for
     instances beyond CBS (``node_limit`` counts its configurations). Raises
     :class:`SolverTimeout` when ``time_limit`` seconds of wall clock or ``node_limit``
-    high-level expansions pass without a solution.
+    high-level expansions pass without a solution. ``swap`` (LaCAM only): its configurations
+    come from PIBT with swap (:class:`tokf.world.pibt.SwapGuide`), LaCAM2's generator.
     """
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
@@ -48,7 +50,7 @@ def solve(
     if solver == "lacam":
         from tokf.expert.lacam import solve_lacam
 
-        return solve_lacam(instance, time_limit=time_limit, node_limit=node_limit)
+        return solve_lacam(instance, time_limit=time_limit, node_limit=node_limit, swap=swap)
     started = time.perf_counter()
     limit = math.inf if time_limit is None else float(time_limit)
     space = SearchSpace(instance)

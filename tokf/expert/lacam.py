@@ -34,7 +34,7 @@ import numpy as np
 from tokf.expert.solution import Solution, SolverError, SolverTimeout
 from tokf.world.grid import ACTIONS, distance_fields
 from tokf.world.instance import Instance
-from tokf.world.pibt import pibt_case
+from tokf.world.pibt import SwapGuide, pibt_case
 
 _FAR = 1 << 30
 
@@ -62,7 +62,7 @@ class _Node:
 class LaCAM:
     """One LaCAM search over ``instance``; :meth:`run` returns the configurations start..goal."""
 
-    def __init__(self, instance: Instance, seed: int = 0) -> None:
+    def __init__(self, instance: Instance, seed: int = 0, swap: bool = False) -> None:
         obstacles = instance.grid.obstacles
         self.height, self.width = obstacles.shape
         self.num_agents = instance.num_agents
@@ -79,6 +79,15 @@ class LaCAM:
         self.lower_bound = int(start_distance.sum())
         self.starts = starts[:, 0] * self.width + starts[:, 1]
         self.goals = goals[:, 0] * self.width + goals[:, 1]
+        self.swap = None
+        if swap:  # PIBT with swap as the configuration generator (LaCAM2's)
+            unpadded = np.ascontiguousarray(self.distance[:, 1:-1, 1:-1]).ravel()
+            self.swap = SwapGuide(
+                free=(~obstacles).ravel().tolist(),
+                width=self.width,
+                goals=self.goals.tolist(),
+                distance=unpadded.item,
+            )
         self.expanded = 0  # high-level nodes created
         self.generated = 0  # configuration generator calls
 
@@ -123,7 +132,7 @@ class LaCAM:
         else:
             order = node.order
         self.generated += 1
-        actions = pibt_case(candidates, node.cells.tolist(), order)
+        actions = pibt_case(candidates, node.cells.tolist(), order, swap=self.swap)
         for agent in constraint.who:
             if candidates[agent][0][0] != actions[agent]:
                 return None
@@ -196,12 +205,14 @@ def solve_lacam(
     time_limit: float | None = 30.0,
     node_limit: int | None = None,
     seed: int = 0,
+    swap: bool = False,
 ) -> Solution:
     """Plan with LaCAM; raises :class:`SolverTimeout` past ``time_limit`` s or ``node_limit``
-    configurations, :class:`SolverError` when the instance has no solution."""
+    configurations, :class:`SolverError` when the instance has no solution. ``swap``: PIBT
+    with swap generates the configurations (:class:`tokf.world.pibt.SwapGuide`)."""
     started = time.perf_counter()
     deadline = math.inf if time_limit is None else started + float(time_limit)
-    search = LaCAM(instance, seed=seed)
+    search = LaCAM(instance, seed=seed, swap=swap)
     plan = search.run(deadline, node_limit)  # T+1 x N flat cells
     width = search.width
     on_goal = plan == search.goals

@@ -418,6 +418,8 @@ def method_label(policy: str, runner) -> str:
         parts.append("hold goal")
     if execution.give_way:
         parts.append("give way")
+    if execution.swap:
+        parts.append("swap")
     return f"{name} ({', '.join(parts)})"
 
 

@@ -25,6 +25,10 @@ Two composable choices, recorded with every evaluation:
   pusher's goal (:func:`tokf.world.pibt.pibt_case`), so that two robots whose ways home cross
   each other's goals stop pushing each other onto them in turn, the livelock behind most
   failures at 48-64 agents inside POGEMA.
+- ``swap`` (with ``pibt``): PIBT with swap (:class:`tokf.world.pibt.SwapGuide`): two robots
+  that must pass each other in a corridor one cell wide back up to the nearest junction
+  instead of pushing each other back and forth. It reads each robot's BFS distance to its
+  goal (the static map, as ``obs.cost_to_go`` does).
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``.
@@ -37,12 +41,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
-from tokf.world.grid import IDLE, valid_targets
+from tokf.world.grid import IDLE, distance_fields, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
 STUCK_MEMORY = 4  # the cells a robot remembers to tell a loop (stuck_steps)
 SHIELDS = ("naive", "pibt")
+_FAR = 1 << 30  # the distance swap reads for a cell no path reaches
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,7 @@ class Execution:
     stuck_steps: int = 0
     hold_goal: bool = False
     give_way: bool = False
+    swap: bool = False
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -69,6 +75,10 @@ class Execution:
             raise ValueError(f"temperature must be > 0, got {self.temperature}")
         if self.stuck_steps < 0:
             raise ValueError(f"stuck_steps must be >= 0, got {self.stuck_steps}")
+        if (self.give_way or self.swap) and self.shield != "pibt":
+            raise ValueError(
+                f"give_way and swap are options of shield='pibt', got shield={self.shield!r}"
+            )
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -111,6 +121,9 @@ class ScoredPolicy(BatchAxisPolicy):
         if self.execution.shield == "pibt":
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
+        self._swap_distances = (
+            distance_fields(obstacles, goals, far=_FAR) if self.execution.swap else None
+        )
 
     def keep(self, cases: np.ndarray) -> bool:
         cases = np.asarray(cases, dtype=np.int64)
@@ -120,6 +133,8 @@ class ScoredPolicy(BatchAxisPolicy):
         self._recent = None if self._recent is None else self._recent[cases]
         if self.execution.shield == "pibt":
             self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
+        if self._swap_distances is not None:
+            self._swap_distances = self._swap_distances[cases]
         self._keep(cases)
         return True
 
@@ -157,7 +172,14 @@ class ScoredPolicy(BatchAxisPolicy):
         keys = np.where(valid, scores, -np.inf)
         rankings = np.argsort(-keys, axis=-1, kind="stable")
         self._priorities = update_priorities(self._priorities, self._epsilon, on_goal)
-        goals = self.goals if execution.give_way else None
-        actions = pibt_moves(self.obstacles, positions, rankings, self._priorities, goals)
+        actions = pibt_moves(
+            self.obstacles,
+            positions,
+            rankings,
+            self._priorities,
+            self.goals,
+            give_way=execution.give_way,
+            distances=self._swap_distances,
+        )
         self.overridden = actions != rankings[..., 0]
         return actions

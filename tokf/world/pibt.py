@@ -21,6 +21,18 @@ off its goal plus a tie-break ``epsilon`` in ``[0, 1)``, unique within a case; i
 ``epsilon`` on arrival. ``epsilon`` is a seeded random permutation ``rank / N``, drawn once per
 case (Okumura et al.'s rule).
 
+Swap (optional, :class:`SwapGuide`; Okumura's PIBT with swap, LaCAM2, IJCAI 2023): plain PIBT
+cannot let two robots pass each other in a corridor one cell wide. The one ahead pushes the
+other back until their priorities flip, then is pushed back in turn, for ever. With swap, an
+agent ``i`` about to push ``j`` first asks whether the two must swap places (``j`` wants ``i``'s
+side, and nowhere on the way from ``j``'s cell towards ``i``'s goal can ``j`` step aside) and
+whether they can (walking back from ``i``'s cell away from ``j`` reaches a junction before a
+dead end). If both, ``i`` tries its actions in reverse order, backing away, and pulls ``j`` into
+the cell it leaves; at the junction one steps aside and the other passes. A robot on its goal
+in a dead end does not count as a way out. The check reads the static map along the corridor,
+each robot's distance to its goal and which cells hold robots: in a maze corridor that is
+what the two robots see in their field of view.
+
 Plain NumPy and Python: the recursion is inherently sequential within a case; cases of a batch
 are independent.
 """
@@ -28,6 +40,8 @@ are independent.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -52,14 +66,21 @@ def pibt_moves(
     rankings: np.ndarray,
     priorities: np.ndarray,
     goals: np.ndarray | None = None,
+    give_way: bool = False,
+    distances: np.ndarray | None = None,
 ) -> np.ndarray:
     """``B x N`` actions of one PIBT step.
 
     ``obstacles`` ``B x H x W``; ``positions`` ``B x N x 2`` (pairwise distinct per case);
     ``rankings`` ``B x N x 5``: each agent's actions, most preferred first (actions into
     obstacles or off the map are skipped wherever they stand); ``priorities`` ``B x N``.
-    ``goals`` (``B x N x 2``, optional): pushed agents give way, see :func:`pibt_case`.
+    ``goals`` (``B x N x 2``) is needed by the two options: ``give_way`` (pushed agents give
+    way, see :func:`pibt_case`) and swap, on when ``distances`` is given (``B x N x H x W``,
+    each agent's BFS distance to its goal, any large number where blocked; see
+    :class:`SwapGuide`).
     """
+    if (give_way or distances is not None) and goals is None:
+        raise ValueError("pibt_moves: give_way and swap need the agents' goals")
     obstacles = np.asarray(obstacles, dtype=bool)
     positions = np.asarray(positions, dtype=np.int64)
     batch, num_agents = positions.shape[:2]
@@ -70,7 +91,8 @@ def pibt_moves(
     cell = target[..., 0] * width + target[..., 1]
     here = positions[..., 0] * width + positions[..., 1]
     order = np.argsort(-priorities, axis=1, kind="stable")
-    goal_cells = None if goals is None else goals[..., 0] * width + goals[..., 1]
+    goal_cells = None if goals is None else (goals[..., 0] * width + goals[..., 1]).tolist()
+    flat_distances = None if distances is None else distances.reshape(batch, num_agents, -1)
     actions = np.full((batch, num_agents), IDLE, dtype=np.int64)
     # A push chain can be as long as the team: let the recursion go that deep.
     limit = sys.getrecursionlimit()
@@ -83,13 +105,105 @@ def pibt_moves(
                     rankings[case].tolist(), cell[case].tolist(), valid_ranked[case].tolist()
                 )
             ]
-            avoid = None if goal_cells is None else goal_cells[case].tolist()
+            avoid = goal_cells[case] if give_way else None
+            swap = None
+            if flat_distances is not None:
+                swap = SwapGuide(
+                    free=(~obstacles[case]).ravel().tolist(),
+                    width=width,
+                    goals=goal_cells[case],
+                    distance=flat_distances[case].item,
+                )
             actions[case] = pibt_case(
-                candidates, here[case].tolist(), order[case].tolist(), avoid
+                candidates, here[case].tolist(), order[case].tolist(), avoid, swap
             )
     finally:
         sys.setrecursionlimit(limit)
     return actions
+
+
+@dataclass
+class SwapGuide:
+    """What the swap rule of one case reads: the map's free cells (flat, row-major, ``width``
+    wide), each agent's goal cell and its distance to it, ``distance(agent * cells + cell)``
+    (a flat lookup such as ``ndarray.item``; any large number where blocked)."""
+
+    free: list[bool]
+    width: int
+    goals: list[int]
+    distance: Callable[[int], int]
+    _neighbours: dict[int, list[int]] = field(default_factory=dict, repr=False)
+
+    def to_goal(self, agent: int, cell: int) -> int:
+        return self.distance(agent * len(self.free) + cell)
+
+    def neighbours(self, cell: int) -> list[int]:
+        """The free cells next to ``cell`` (memoized: the map does not change)."""
+        found = self._neighbours.get(cell)
+        if found is None:
+            row, col = divmod(cell, self.width)
+            height = len(self.free) // self.width
+            found = [
+                r * self.width + c
+                for r, c in ((row - 1, col), (row, col - 1), (row + 1, col), (row, col + 1))
+                if 0 <= r < height and 0 <= c < self.width and self.free[r * self.width + c]
+            ]
+            self._neighbours[cell] = found
+        return found
+
+    def _ways_on(self, cell: int, came_from: int, occupant: dict[int, int]) -> list[int]:
+        """Where one can go on from ``cell`` without going back to ``came_from``: its free
+        neighbours but a dead end held by a robot on its goal (that robot need not move)."""
+        ways = []
+        for other in self.neighbours(cell):
+            if other == came_from:
+                continue
+            holder = occupant.get(other)
+            if (
+                holder is not None
+                and self.goals[holder] == other
+                and len(self.neighbours(other)) == 1
+            ):
+                continue
+            ways.append(other)
+        return ways
+
+    def required(
+        self, pusher: int, puller: int, pusher_cell: int, puller_cell: int, occupant: dict[int, int]
+    ) -> bool:
+        """Must ``pusher`` and ``puller`` swap places? Walk from ``puller_cell`` along the
+        pusher's way home: if a cell on it branches, the puller can step aside there and no
+        swap is needed; where the corridor ends, judge by where each wants to go."""
+        behind, ahead = pusher_cell, puller_cell
+        for _ in range(len(self.free)):
+            if not self.to_goal(pusher, ahead) < self.to_goal(pusher, behind):
+                break
+            ways = self._ways_on(ahead, behind, occupant)
+            if len(ways) >= 2:
+                return False
+            if not ways:
+                break
+            behind, ahead = ahead, ways[0]
+        puller_wants_behind = self.to_goal(puller, behind) < self.to_goal(puller, ahead)
+        pusher_wants_ahead = self.to_goal(pusher, behind) == 0 or (
+            self.to_goal(pusher, ahead) < self.to_goal(pusher, behind)
+        )
+        return puller_wants_behind and pusher_wants_ahead
+
+    def possible(self, partner_cell: int, agent_cell: int, occupant: dict[int, int]) -> bool:
+        """Can the robot on ``agent_cell`` back away from ``partner_cell``, pulling its partner,
+        until a junction where the two can pass? (No at a dead end, or round a loop.)"""
+        behind, ahead = partner_cell, agent_cell
+        for _ in range(len(self.free)):
+            ways = self._ways_on(ahead, behind, occupant)
+            if len(ways) >= 2:
+                return True
+            if not ways:
+                return False
+            behind, ahead = ahead, ways[0]
+            if ahead == partner_cell:
+                return False
+        return False
 
 
 def pibt_case(
@@ -97,6 +211,7 @@ def pibt_case(
     here: list[int],
     order: list[int],
     avoid: list[int] | None = None,
+    swap: SwapGuide | None = None,
 ) -> list[int]:
     """One case's PIBT step: the action of every agent.
 
@@ -111,10 +226,21 @@ def pibt_case(
     pushing it, which breaks the livelock of two robots whose ways home cross each other's
     goals (each pushed onto the other's goal, in turn, for ever). The pusher tells its
     goal to the adjacent robot it pushes: still a message between neighbours only.
+
+    ``swap`` (optional): PIBT with swap (module docstring, :class:`SwapGuide`).
     """
     occupant = {cell: agent for agent, cell in enumerate(here)}
     claimed: dict[int, int] = {}  # cell -> the agent that will stand there next step
     chosen = [-1] * len(here)
+
+    def swap_partner(agent: int, wanted: int) -> int:
+        """The undecided agent on ``wanted`` that ``agent`` must swap with, or -1."""
+        other = occupant.get(wanted, -1)
+        if other < 0 or other == agent or chosen[other] >= 0:
+            return -1
+        if not swap.required(agent, other, here[agent], wanted, occupant):
+            return -1
+        return other if swap.possible(wanted, here[agent], occupant) else -1
 
     def decide(agent: int, parent: int) -> bool:
         options = candidates[agent]
@@ -123,7 +249,10 @@ def pibt_case(
             options = [o for o in options if o[1] != blocked] + [
                 o for o in options if o[1] == blocked
             ]
-        for action, cell in options:
+        partner = swap_partner(agent, options[0][1]) if swap is not None and options else -1
+        if partner >= 0:
+            options = options[::-1]  # back away from the partner, pulling it along
+        for index, (action, cell) in enumerate(options):
             if cell in claimed or (parent >= 0 and cell == here[parent]):
                 continue
             claimed[cell] = agent
@@ -131,10 +260,22 @@ def pibt_case(
             pushed = occupant.get(cell, agent)
             if pushed != agent and chosen[pushed] < 0 and not decide(pushed, agent):
                 continue  # the occupant stays (the cell is now its): try the next action
+            if index == 0 and partner >= 0 and chosen[partner] < 0 and cell != here[partner]:
+                pull(partner, here[agent])
             return True
         claimed[here[agent]] = agent  # nothing left: stay (a parent that wanted it backs off)
         chosen[agent] = IDLE
         return False
+
+    def pull(agent: int, cell: int) -> None:
+        """Move ``agent`` into the ``cell`` just left, if it is free and one of its moves."""
+        if cell in claimed:
+            return
+        for action, target in candidates[agent]:
+            if target == cell:
+                claimed[cell] = agent
+                chosen[agent] = action
+                return
 
     for agent in order:
         if chosen[agent] < 0:
