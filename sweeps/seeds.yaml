@@ -1,6 +1,7 @@
 # The paper's claims with seeds (issue 9): the eight learned methods of Figs 5-6, SPEC §2's
-# observation and naive shield, trained with 3 seeds each (`experiment=cpu`, ~10-25 minutes
-# a run on one core: ~3 hours for the 24 runs, 2 at a time). Checkpoints are chosen by
+# observation and naive shield, trained with 3 seeds each (`experiment=cpu`: ~20 minutes a
+# run on one core with AVX-512 BF16, ~40 on one without; 4-8 hours for the 24 runs, 2 at a
+# time). Checkpoints are chosen by
 # sampled execution (softmax actions, naive shield); tokf-evaluate runs argmax and sampled.
 #   tokf-train --config-dir sweeps --config-name seeds                # resumable: rerun it
 #   tokf-evaluate --config-dir sweeps --config-name seeds_eval        # then tokf-report
@@ -18,10 +19,10 @@ hydra:
   sweep:
     dir: outputs/hydra/seeds/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
-    # Zipped, 24 runs in the order they matter most: TOKF and GraphSAGE at K=3, 2, 1 for
-    # seed 0, 1, 2 (the claims), then GSO K=3 and CNN-only for each seed (the context), so
-    # a sweep cut short still holds whole seeds of the comparison.
+    # Zipped, 24 runs in the order they matter most, two at a time: TOKF and GraphSAGE at K=3
+    # for seeds 0, 1, 2 (the paper's headline), then at K=1 (does K matter), then K=2, then
+    # GSO K=3 and CNN-only (the context). A sweep cut short holds whole comparisons.
     list_params:
       model: [tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, tokf_sage, sage, gso, cnn_only, gso, cnn_only, gso, cnn_only]
-      model.hops: [3, 3, 2, 2, 1, 1, 3, 3, 2, 2, 1, 1, 3, 3, 2, 2, 1, 1, 3, 1, 3, 1, 3, 1]
-      seed: [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 0, 0, 1, 1, 2, 2]
+      model.hops: [3, 3, 3, 3, 3, 3, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 3, 1, 3, 1, 3, 1]
+      seed: [0, 0, 1, 1, 2, 2, 0, 0, 1, 1, 2, 2, 0, 0, 1, 1, 2, 2, 0, 0, 1, 1, 2, 2]

@@ -125,7 +125,7 @@ def train(cfg: DictConfig) -> None:
     from hydra.utils import instantiate
     from lightning.pytorch import seed_everything
 
-    from tokf.training.fit import finished, fit, resume_path, warm_start
+    from tokf.training.fit import cpu_precision, finished, fit, resume_path, warm_start
 
     if cfg.model.fov != 2 * cfg.world.obs_radius + 1:
         raise ValueError(
@@ -149,8 +149,12 @@ def train(cfg: DictConfig) -> None:
     if not cfg.online_expert:
         callbacks.pop("online_expert", None)
     loggers = [instantiate(logger) for logger in cfg.logger.values() if logger is not None]
+    trainer_cfg = cfg.trainer
+    if trainer_cfg.get("precision") == "auto" and trainer_cfg.get("accelerator") == "cpu":
+        trainer_cfg = OmegaConf.merge(trainer_cfg, {"precision": cpu_precision()})
+        log.info("trainer.precision=auto: %s on this CPU", trainer_cfg.precision)
     trainer = instantiate(
-        cfg.trainer,
+        trainer_cfg,
         logger=loggers,
         callbacks=[instantiate(c) for c in callbacks.values()],
     )

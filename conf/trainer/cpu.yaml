@@ -8,5 +8,6 @@ num_sanity_val_steps: 0
 log_every_n_steps: 50
 enable_progress_bar: true
 default_root_dir: ${out_dir}
-# bf16 autocast: ~1.3x faster on CPUs with AVX-512 BF16 / AMX (this one); use 32-true elsewhere.
-precision: bf16-mixed
+# auto: bf16 autocast where the CPU has AVX-512 BF16 / AMX (~1.3x faster), else 32-true (bf16
+# is emulated there, several times slower): tokf.training.fit.cpu_precision.
+precision: auto

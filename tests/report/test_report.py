@@ -287,3 +287,12 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     assert "- paper: TOKF vs GraphSAGE" not in section  # GraphSAGE has no argmax runs
     assert (tmp_path / "report" / "seeds.csv").is_file()
     assert (tmp_path / "report" / "seeds_per_run.csv").is_file()
+
+    # Without evaluations, the table the zoo ships (what seeds_per_run.csv holds) stands in.
+    zoo = tmp_path / "zoo"
+    zoo.mkdir(exist_ok=True)
+    (tmp_path / "report" / "seeds_per_run.csv").rename(zoo / "seeds_per_run.csv")
+    shipped = build_report(tmp_path / "none", tmp_path / "runs", zoo, tmp_path / "shipped")
+    shipped_section = shipped.read_text().split("## Seeds")[1].split("\n## ")[0]
+    assert "0.917 ± 0.144" in shipped_section and "the shipped table" in shipped_section
+    assert "- sampled: TOKF vs GraphSAGE at K=3: higher" in shipped_section

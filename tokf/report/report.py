@@ -250,13 +250,20 @@ def _levers_section(
     )
 
 
-def _seeds_section(eval_dir: str | Path, out_dir: Path) -> str | None:
+SHIPPED_SEEDS = "seeds_per_run.csv"  # in the zoo: the seeds study as last measured
+
+
+def _seeds_section(eval_dir: str | Path, out_dir: Path, zoo_dir: str | Path) -> str | None:
     """The paper's comparisons with training seeds (``sweeps/seeds.yaml``, ``seeds_eval``):
-    mean +- standard deviation over seeds, and each claim judged against that spread."""
+    mean +- standard deviation over seeds, and each claim judged against that spread. Without
+    evaluations here, the table shipped in the zoo (the study takes hours to rerun)."""
     cases = results.load_evaluations(eval_dir, "seeds")
-    if cases.empty:
-        return None
-    per_seed = results.by_seed(cases)
+    per_seed = results.by_seed(cases) if not cases.empty else pd.DataFrame()
+    source = f"evaluations under `{Path(eval_dir) / 'seeds'}`"
+    shipped = Path(zoo_dir) / SHIPPED_SEEDS
+    if per_seed.empty and shipped.is_file():
+        per_seed = pd.read_csv(shipped)
+        source = f"the shipped table `{shipped}` (rerun the sweeps to measure it again)"
     if per_seed.empty:
         return None
     spread = results.over_seeds(per_seed)
@@ -291,7 +298,7 @@ def _seeds_section(eval_dir: str | Path, out_dir: Path) -> str | None:
         "The paper's models (SPEC §2's observation, naive shield) trained with several seeds; "
         "success rate / flowtime increase, mean ± standard deviation over seeds (number of "
         "seeds), per execution. A difference counts only beyond twice its standard error "
-        "over seeds.\n\n"
+        f"over seeds. From {source}.\n\n"
         + _write_table(table, out_dir, "seeds", "s")
         + "\n\n"
         + "\n".join(lines)
@@ -538,7 +545,7 @@ def build_report(
     else:
         missing.append(f"ablations: no {experiment}-ablation-* run under {runs_dir}")
 
-    seeds = _seeds_section(eval_dir, out_dir)
+    seeds = _seeds_section(eval_dir, out_dir, zoo_dir)
     if seeds:
         sections.append(seeds)
     else:

@@ -18,6 +18,20 @@ from tokf.world.grid import atomic_write_text
 log = logging.getLogger(__name__)
 
 
+BF16_CPU_FLAGS = ("avx512_bf16", "amx_bf16")  # what makes bf16 autocast fast on a CPU
+
+
+def cpu_precision(cpuinfo: str | Path = "/proc/cpuinfo") -> str:
+    """``trainer.precision=auto`` on CPU: ``bf16-mixed`` where the CPU computes in bf16 natively
+    (AVX-512 BF16 or AMX: ~1.3x faster than float32), else ``32-true``. Elsewhere bf16 is
+    emulated, several times slower than float32 (measured: an AMD EPYC without AVX-512)."""
+    try:
+        flags = set(Path(cpuinfo).read_text().split())
+    except OSError:  # not Linux: no way to tell, take the safe one
+        return "32-true"
+    return "bf16-mixed" if flags & set(BF16_CPU_FLAGS) else "32-true"
+
+
 def resume_path(out_dir: str | Path, resume: bool | str) -> str | None:
     """The checkpoint to continue from: ``True`` means ``<out_dir>/checkpoints/last.ckpt``;
     ``"auto"`` the same when it exists, else a fresh start (what a rerun sweep wants)."""
