@@ -112,10 +112,13 @@ def test_hand_computed_three_node_weighting() -> None:
 
 def test_thetas_get_gradients_only_where_weighting_applies() -> None:
     edge_index, towards = random_graph(12, 40)
+    torch.manual_seed(0)  # not the RNG state the tests before left (it differs by CPU too)
     x = torch.randn(12, 8)
-    stack = GraphStack("tokf_sage", in_dim=8, hidden_dim=8, out_dim=3, hops=3).eval()
+    # 16 outputs, not 3: after ReLU and normalisation a 3-wide row is often one-hot, a point
+    # where every gradient vanishes, and whether it is depends on the draw.
+    stack = GraphStack("tokf_sage", in_dim=8, hidden_dim=8, out_dim=16, hops=3).eval()
     # Not a function of the norms alone: the rows are unit vectors after normalisation.
-    (stack(x, edge_index, towards) * torch.randn(12, 3)).sum().backward()
+    (stack(x, edge_index, towards) * torch.randn(12, 16)).sum().backward()
     weighted = [conv.weighted for conv in stack.layers]
     assert weighted == [True, False, False]
     layer = stack.layers[0]
