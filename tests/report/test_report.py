@@ -296,3 +296,11 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     shipped_section = shipped.read_text().split("## Seeds")[1].split("\n## ")[0]
     assert "0.917 ± 0.144" in shipped_section and "the shipped table" in shipped_section
     assert "- sampled: TOKF vs GraphSAGE at K=3: higher" in shipped_section
+    # A later session evaluates one more seed and re-measures one: both join the shipped rows.
+    later = tmp_path / "later"
+    write_eval(later, "seeds", "test_010", "cpu-tokf_sage-k3-seed3-sampled", [1, 1, 1, 1])
+    write_eval(later, "seeds", "test_010", "cpu-tokf_sage-k3-seed2-sampled", [1, 1, 1, 1])
+    joined = build_report(later, tmp_path / "runs", zoo, tmp_path / "joined")
+    joined_section = joined.read_text().split("## Seeds")[1].split("\n## ")[0]
+    assert "1.000 ± 0.000" in joined_section and "(4)" in joined_section  # seeds 0-3, all 1.0
+    assert "evaluations under" in joined_section and "the shipped table" in joined_section

@@ -255,17 +255,26 @@ SHIPPED_SEEDS = "seeds_per_run.csv"  # in the zoo: the seeds study as last measu
 
 def _seeds_section(eval_dir: str | Path, out_dir: Path, zoo_dir: str | Path) -> str | None:
     """The paper's comparisons with training seeds (``sweeps/seeds.yaml``, ``seeds_eval``):
-    mean +- standard deviation over seeds, and each claim judged against that spread. Without
-    evaluations here, the table shipped in the zoo (the study takes hours to rerun)."""
+    mean +- standard deviation over seeds, and each claim judged against that spread. The runs
+    evaluated here join the table shipped in the zoo (the study takes hours, so sessions add
+    seeds to it in turn); a run evaluated here replaces its shipped row."""
     cases = results.load_evaluations(eval_dir, "seeds")
     per_seed = results.by_seed(cases) if not cases.empty else pd.DataFrame()
-    source = f"evaluations under `{Path(eval_dir) / 'seeds'}`"
-    shipped = Path(zoo_dir) / SHIPPED_SEEDS
-    if per_seed.empty and shipped.is_file():
-        per_seed = pd.read_csv(shipped)
-        source = f"the shipped table `{shipped}` (rerun the sweeps to measure it again)"
+    sources = [f"evaluations under `{Path(eval_dir) / 'seeds'}`"] if not per_seed.empty else []
+    shipped_path = Path(zoo_dir) / SHIPPED_SEEDS
+    if shipped_path.is_file():
+        shipped = pd.read_csv(shipped_path)
+        key = ["method", "execution", "seed"]
+        if not per_seed.empty:
+            measured = pd.MultiIndex.from_frame(per_seed[key])
+            shipped = shipped[~pd.MultiIndex.from_frame(shipped[key]).isin(measured)]
+        if not shipped.empty:
+            per_seed = pd.concat([per_seed, shipped], ignore_index=True)
+            sources.append(f"the shipped table `{shipped_path}`")
     if per_seed.empty:
         return None
+    per_seed = per_seed.sort_values(["method", "execution", "seed"], ignore_index=True)
+    source = " and ".join(sources)
     spread = results.over_seeds(per_seed)
     _write_table(per_seed.set_index("method"), out_dir, "seeds_per_run")
 
