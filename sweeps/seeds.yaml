@@ -1,12 +1,18 @@
 # The paper's claims with seeds (issue 9): the eight learned methods of Figs 5-6, SPEC §2's
 # observation and naive shield, trained with 3 seeds each (`experiment=cpu`: ~20 minutes a
-# run on one core with AVX-512 BF16, ~40 on one without; 4-8 hours for the 24 runs, 2 at a
-# time). Checkpoints are chosen by
-# sampled execution (softmax actions, naive shield); tokf-evaluate runs argmax and sampled.
+# run on one core with AVX-512 BF16, ~55 on an AVX2 core; 4-11 hours for the 24 runs, 2 at a
+# time). Checkpoints are chosen by sampled execution (softmax actions, naive shield);
+# tokf-evaluate runs argmax and sampled.
 #   tokf-train --config-dir sweeps --config-name seeds                # resumable: rerun it
 #   tokf-evaluate --config-dir sweeps --config-name seeds_eval        # then tokf-report
 #   ... experiment=cpu_long     # the paper's 30,000 cases: ~75 min a run on one core (a GPU job)
 # Runs: outputs/runs/<experiment>-<graph>-k<K>-seed<S>/; seeds_eval takes experiment= likewise.
+# The study outlasts a session: run some of it, by replacing the list, e.g. seed 2 at K=3,
+#   tokf-train ... 'hydra.sweeper.list_params={model:[tokf_sage,sage],model.hops:[3,3],seed:[2,2]}'
+#   tokf-evaluate ... 'hydra.sweeper.grid_params.train_seed=2' \
+#       'hydra.sweeper.list_params={graph:[tokf_sage,sage],hops:[3,3]}'
+# and copy tokf-report's seeds_per_run.csv over tokf/zoo/seeds_per_run.csv: the report joins
+# the runs evaluated here with the rows shipped there.
 defaults:
   - train_base
   - _self_
