@@ -278,13 +278,15 @@ def _seeds_section(eval_dir: str | Path, out_dir: Path, zoo_dir: str | Path) -> 
     spread = results.over_seeds(per_seed)
     _write_table(per_seed.set_index("method"), out_dir, "seeds_per_run")
 
+    def spread_of(mean: float, std: float) -> str:
+        if pd.isna(mean):
+            return "-"
+        return f"{mean:.3f}" + (f" ± {std:.3f}" if pd.notna(std) else "")  # one seed: no sd
+
     def cell(row) -> str:
-        fi = (
-            f"{row.flowtime_increase_mean:.3f} ± {row.flowtime_increase_std:.3f}"
-            if pd.notna(row.flowtime_increase_mean)
-            else "-"
-        )
-        return f"{row.success_rate_mean:.3f} ± {row.success_rate_std:.3f} / {fi} ({row.seeds})"
+        success = spread_of(row.success_rate_mean, row.success_rate_std)
+        flowtime = spread_of(row.flowtime_increase_mean, row.flowtime_increase_std)
+        return f"{success} / {flowtime} ({row.seeds})"
 
     spread["cell"] = [cell(row) for row in spread.itertuples()]
     table = spread.pivot(index="method", columns="execution", values="cell")
