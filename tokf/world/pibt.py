@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tokf.world.grid import ACTIONS, IDLE, valid_targets
+from tokf.world.grid import ACTIONS, IDLE, _neighbours, valid_targets
 
 
 def initial_priorities(num_agents: int, rngs: list[np.random.Generator]) -> np.ndarray:
@@ -141,13 +141,8 @@ class SwapGuide:
         """The free cells next to ``cell`` (memoized: the map does not change)."""
         found = self._neighbours.get(cell)
         if found is None:
-            row, col = divmod(cell, self.width)
             height = len(self.free) // self.width
-            found = [
-                r * self.width + c
-                for r, c in ((row - 1, col), (row, col - 1), (row + 1, col), (row, col + 1))
-                if 0 <= r < height and 0 <= c < self.width and self.free[r * self.width + c]
-            ]
+            found = [n for n in _neighbours(cell, height, self.width) if self.free[n]]
             self._neighbours[cell] = found
         return found
 
