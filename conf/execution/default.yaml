@@ -7,3 +7,4 @@ stuck_steps: null        # with argmax: a robot idle this many steps off its goa
 hold_goal: null         # true: a robot on its goal ranks staying first (PIBT can still push it)
 give_way: null          # true (PIBT): a pushed robot steps anywhere before onto its pusher's goal
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction
+make_way: null          # true (with swap): a pushed robot steps out of its pusher's way

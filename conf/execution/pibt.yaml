@@ -6,3 +6,4 @@ stuck_steps: null
 hold_goal: null
 give_way: null
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction
+make_way: null

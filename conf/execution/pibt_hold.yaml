@@ -7,3 +7,4 @@ stuck_steps: null
 hold_goal: true
 give_way: null
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction
+make_way: null

@@ -8,3 +8,4 @@ stuck_steps: null
 hold_goal: null
 give_way: null
 swap: true
+make_way: null

@@ -7,3 +7,4 @@ stuck_steps: 3
 hold_goal: null
 give_way: true
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction
+make_way: null

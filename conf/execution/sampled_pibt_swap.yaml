@@ -8,3 +8,4 @@ stuck_steps: null
 hold_goal: null
 give_way: true
 swap: true
+make_way: null

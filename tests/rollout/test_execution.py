@@ -23,6 +23,14 @@ EXECUTIONS = [
     {"action_selection": "argmax", "shield": "pibt", "give_way": True, "stuck_steps": 3},
     {"action_selection": "argmax", "shield": "pibt", "swap": True},
     {"action_selection": "sample", "shield": "pibt", "swap": True, "give_way": True},
+    {"action_selection": "argmax", "shield": "pibt", "swap": True, "make_way": True},
+    {
+        "action_selection": "sample",
+        "shield": "pibt",
+        "swap": True,
+        "make_way": True,
+        "give_way": True,
+    },
 ]
 
 
@@ -53,6 +61,8 @@ def test_bad_execution_settings_name_the_problem() -> None:
     for option in ("give_way", "swap"):
         with pytest.raises(ValueError, match="shield='pibt'"):
             Execution(shield="naive", **{option: True})
+    with pytest.raises(ValueError, match="make_way is an option of swap"):
+        Execution(shield="pibt", make_way=True)
 
 
 class Oscillate(ScoredPolicy):
@@ -139,6 +149,38 @@ def test_swap_lets_two_robots_pass_in_a_corridor(a_first: bool) -> None:
         # junction, pulling B, and lets it by.
         assert not outcomes[False].success
         assert outcomes[False].agents_on_goal == 0
+
+
+# A junction at column 1 (pockets above and below it), a dead-end corridor east of it. A
+# comes from the west with its goal at the corridor's end; B stands on its goal, the cell
+# just inside the corridor: B must leave by the junction's pocket for A to pass.
+JUNCTION = "#.###\n.....\n#.###"
+
+
+def test_make_way_ends_swaps_loop_at_a_junction() -> None:
+    obstacles = GridMap.from_rows(JUNCTION).obstacles[None]
+    starts, goals = np.array([[[1, 0], [1, 2]]]), np.array([[[1, 4], [1, 2]]])
+    plain, swapped, made_way = (
+        rollout(load_policy("pibt", **options), obstacles, starts, goals, [40])[0]
+        for options in ({}, {"swap": True}, {"swap": True, "make_way": True})
+    )
+    # Plain PIBT pushes B down the corridor ahead of A: B never gets home. Swap backs A out,
+    # pulling B to the junction; A pushes B again and B's best cell is its goal, back in
+    # the corridor: the two go out and in for ever.
+    assert not plain.success and not swapped.success
+    assert swapped.paths[0][-10:, 1].max() <= 1  # A never gets past the junction
+    assert {tuple(cell) for cell in swapped.paths[1][-10:].tolist()} == {(1, 1), (1, 2)}
+    # Make way: pushed at the junction, B steps into a pocket, A passes, B goes home.
+    assert made_way.success
+    assert made_way.steps <= 8
+    assert check_paths(obstacles[0], starts[0], goals[0], made_way.paths) == []
+
+
+def test_make_way_is_an_option_of_swap_in_the_pibt_step() -> None:
+    from tokf.world.pibt import pibt_case
+
+    with pytest.raises(ValueError, match="make_way"):
+        pibt_case([[(IDLE, 0)]], [0], [0], make_way=True)
 
 
 def test_sampling_follows_the_softmax_and_is_seeded_per_case() -> None:

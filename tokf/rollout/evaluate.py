@@ -420,6 +420,8 @@ def method_label(policy: str, runner) -> str:
         parts.append("give way")
     if execution.swap:
         parts.append("swap")
+    if execution.make_way:
+        parts.append("make way")
     return f"{name} ({', '.join(parts)})"
 
 

@@ -29,6 +29,10 @@ Two composable choices, recorded with every evaluation:
   that must pass each other in a corridor one cell wide back up to the nearest junction
   instead of pushing each other back and forth. It reads each robot's BFS distance to its
   goal (the static map, as ``obs.cost_to_go`` does).
+- ``make_way`` (with ``swap``): a robot pushed by another steps out of the pusher's way (every
+  other cell before those that bring the pusher closer to its goal), which ends the loop
+  that swap alone falls into at a junction (:mod:`tokf.world.pibt`): inside POGEMA, greedy
+  PIBT with swap and make way solves 0.98 of the 32-agent mazes, with swap alone 0.46.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``.
@@ -62,6 +66,7 @@ class Execution:
     hold_goal: bool = False
     give_way: bool = False
     swap: bool = False
+    make_way: bool = False
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -79,6 +84,8 @@ class Execution:
             raise ValueError(
                 f"give_way and swap are options of shield='pibt', got shield={self.shield!r}"
             )
+        if self.make_way and not self.swap:
+            raise ValueError("make_way is an option of swap (it reads its distances): set swap")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -180,6 +187,7 @@ class ScoredPolicy(BatchAxisPolicy):
             self.goals,
             give_way=execution.give_way,
             distances=self._swap_distances,
+            make_way=execution.make_way,
         )
         self.overridden = actions != rankings[..., 0]
         return actions

@@ -194,6 +194,7 @@ def load_policy(
     hold_goal: bool | None = None,
     give_way: bool | None = None,
     swap: bool | None = None,
+    make_way: bool | None = None,
 ) -> LearnedPolicy | ExpertPolicy | OrcaPolicy | PibtPolicy:
     """A ready policy: ``"expert"``, ``"orca"`` (discrete ORCA with its defaults, see
     :mod:`tokf.rollout.orca`), ``"pibt"`` (the greedy PIBT baseline, :mod:`tokf.rollout.pibt`),
@@ -201,8 +202,8 @@ def load_policy(
 
     The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
     ``action_selection`` (``argmax``/``sample``), ``shield`` (``naive``/``pibt``),
-    ``temperature``, ``stuck_steps``, ``hold_goal``, ``give_way``, ``swap`` and ``seed``
-    override the execution a policy file carries (argmax + naive where it carries none; see
+    ``temperature``, ``stuck_steps``, ``hold_goal``, ``give_way``, ``swap``, ``make_way`` and
+    ``seed`` override the execution a policy file carries (argmax + naive where it carries none; see
     :mod:`tokf.rollout.execution`); they apply to learned policies and to ``"pibt"``.
     ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a
     SAGE-family policy picks neighbours at evaluation.
@@ -215,6 +216,7 @@ def load_policy(
         "hold_goal": hold_goal,
         "give_way": give_way,
         "swap": swap,
+        "make_way": make_way,
         "seed": seed,
     }
     name = str(name_or_path)

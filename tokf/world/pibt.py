@@ -33,6 +33,18 @@ in a dead end does not count as a way out. The check reads the static map along 
 each robot's distance to its goal and which cells hold robots: in a maze corridor that is
 what the two robots see in their field of view.
 
+Make way (optional, with swap; tokf's own): a robot pushed by another tries every other cell
+before the cells that bring its pusher closer to the pusher's goal than the cell it stands
+on, so it steps aside out of the pusher's way instead of being herded along it. Swap alone
+ends in a loop of its own: the pulled robot reaches the junction, the pusher pushes it again,
+and the pushed robot's best cell is the corridor the two had just backed out of (its goal
+lies there), so the two back out, and in, for ever. Stepping aside at the junction lets the
+pusher pass. Measured inside POGEMA (greedy PIBT, swap, 128 maps each): mazes CSR at 16 / 32
+/ 64 agents 0.74 / 0.46 / 0.17 with swap, 1.00 / 0.98 / 0.88 with make way; on its own,
+without swap, make way changes little (0.73 / 0.38 / 0.17). The rule reads the pusher's
+distance to its goal around the pushed robot's cell: the pusher knows it and tells its
+neighbour, as give way tells its goal.
+
 Plain NumPy and Python: the recursion is inherently sequential within a case; cases of a batch
 are independent.
 """
@@ -68,6 +80,7 @@ def pibt_moves(
     goals: np.ndarray | None = None,
     give_way: bool = False,
     distances: np.ndarray | None = None,
+    make_way: bool = False,
 ) -> np.ndarray:
     """``B x N`` actions of one PIBT step.
 
@@ -77,10 +90,13 @@ def pibt_moves(
     ``goals`` (``B x N x 2``) is needed by the two options: ``give_way`` (pushed agents give
     way, see :func:`pibt_case`) and swap, on when ``distances`` is given (``B x N x H x W``,
     each agent's BFS distance to its goal, any large number where blocked; see
-    :class:`SwapGuide`).
+    :class:`SwapGuide`). ``make_way`` (with swap: it reads the same distances): pushed agents
+    step out of their pusher's way (module docstring).
     """
     if (give_way or distances is not None) and goals is None:
         raise ValueError("pibt_moves: give_way and swap need the agents' goals")
+    if make_way and distances is None:
+        raise ValueError("pibt_moves: make_way reads the swap distances; pass distances")
     obstacles = np.asarray(obstacles, dtype=bool)
     positions = np.asarray(positions, dtype=np.int64)
     batch, num_agents = positions.shape[:2]
@@ -115,7 +131,7 @@ def pibt_moves(
                     distance=flat_distances[case].item,
                 )
             actions[case] = pibt_case(
-                candidates, here[case].tolist(), order[case].tolist(), avoid, swap
+                candidates, here[case].tolist(), order[case].tolist(), avoid, swap, make_way
             )
     finally:
         sys.setrecursionlimit(limit)
@@ -207,6 +223,7 @@ def pibt_case(
     order: list[int],
     avoid: list[int] | None = None,
     swap: SwapGuide | None = None,
+    make_way: bool = False,
 ) -> list[int]:
     """One case's PIBT step: the action of every agent.
 
@@ -222,11 +239,26 @@ def pibt_case(
     goals (each pushed onto the other's goal, in turn, for ever). The pusher tells its
     goal to the adjacent robot it pushes: still a message between neighbours only.
 
-    ``swap`` (optional): PIBT with swap (module docstring, :class:`SwapGuide`).
+    ``swap`` (optional): PIBT with swap (module docstring, :class:`SwapGuide`). ``make_way``
+    (with ``swap``, whose distances it reads): an agent pushed by ``i`` tries the cells that
+    bring ``i`` closer to its goal than the pushed agent's own cell after every other (and
+    ``avoid[i]`` after those): it steps out of ``i``'s way (module docstring).
     """
+    if make_way and swap is None:
+        raise ValueError("pibt_case: make_way reads the swap guide's distances")
     occupant = {cell: agent for agent, cell in enumerate(here)}
     claimed: dict[int, int] = {}  # cell -> the agent that will stand there next step
     chosen = [-1] * len(here)
+
+    def in_way(pusher: int, cell: int, target: int) -> int:
+        """How much ``target`` (a move of the robot ``pusher`` pushes off ``cell``) is in the
+        pusher's way: 2 its goal (give way), 1 closer to its goal than ``cell`` (make way), 0
+        neither. Stable sorts by it keep each robot's own ranking within each kind."""
+        if avoid is not None and target == avoid[pusher]:
+            return 2
+        if make_way and swap.to_goal(pusher, target) < swap.to_goal(pusher, cell):
+            return 1
+        return 0
 
     def swap_partner(agent: int, wanted: int) -> int:
         """The undecided agent on ``wanted`` that ``agent`` must swap with, or -1."""
@@ -239,11 +271,8 @@ def pibt_case(
 
     def decide(agent: int, parent: int) -> bool:
         options = candidates[agent]
-        if avoid is not None and parent >= 0:
-            blocked = avoid[parent]
-            options = [o for o in options if o[1] != blocked] + [
-                o for o in options if o[1] == blocked
-            ]
+        if parent >= 0 and (avoid is not None or make_way):
+            options = sorted(options, key=lambda option: in_way(parent, here[agent], option[1]))
         partner = swap_partner(agent, options[0][1]) if swap is not None and options else -1
         if partner >= 0:
             options = options[::-1]  # back away from the partner, pulling it along
