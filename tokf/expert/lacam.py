@@ -34,7 +34,7 @@ import numpy as np
 from tokf.expert.solution import Solution, SolverError, SolverTimeout
 from tokf.world.grid import ACTIONS, distance_fields
 from tokf.world.instance import Instance
-from tokf.world.pibt import SwapGuide, pibt_case
+from tokf.world.pibt import pibt_case, swap_guides
 
 _FAR = 1 << 30
 
@@ -81,13 +81,7 @@ class LaCAM:
         self.goals = goals[:, 0] * self.width + goals[:, 1]
         self.swap = None
         if swap:  # PIBT with swap as the configuration generator (LaCAM2's)
-            unpadded = np.ascontiguousarray(self.distance[:, 1:-1, 1:-1]).ravel()
-            self.swap = SwapGuide(
-                free=(~obstacles).ravel().tolist(),
-                width=self.width,
-                goals=self.goals.tolist(),
-                distance=unpadded.item,
-            )
+            (self.swap,) = swap_guides(obstacles[None], goals[None], self.distance[None])
         self.expanded = 0  # high-level nodes created
         self.generated = 0  # configuration generator calls
 

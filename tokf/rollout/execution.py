@@ -46,12 +46,11 @@ import numpy as np
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
 from tokf.world.grid import IDLE, distance_fields, valid_targets
-from tokf.world.pibt import initial_priorities, pibt_moves, update_priorities
+from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
 STUCK_MEMORY = 4  # the cells a robot remembers to tell a loop (stuck_steps)
 SHIELDS = ("naive", "pibt")
-_FAR = 1 << 30  # the distance swap reads for a cell no path reaches
 
 
 @dataclass(frozen=True)
@@ -128,9 +127,18 @@ class ScoredPolicy(BatchAxisPolicy):
         if self.execution.shield == "pibt":
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
-        self._swap_distances = (
-            distance_fields(obstacles, goals, far=_FAR) if self.execution.swap else None
+        # Swap's guides (the map, each robot's distance to its goal) are made once an episode,
+        # from the distance fields the policy already holds where it holds them.
+        self._guides = (
+            swap_guides(obstacles, goals, self._distance_fields(obstacles, goals))
+            if self.execution.swap
+            else None
         )
+
+    def _distance_fields(self, obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """Each robot's BFS distance field to its goal, as ``distance_fields`` gives them (any
+        padding): a subclass that computed them in ``_prepare`` returns its own."""
+        return distance_fields(obstacles, goals)
 
     def keep(self, cases: np.ndarray) -> bool:
         cases = np.asarray(cases, dtype=np.int64)
@@ -140,8 +148,8 @@ class ScoredPolicy(BatchAxisPolicy):
         self._recent = None if self._recent is None else self._recent[cases]
         if self.execution.shield == "pibt":
             self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
-        if self._swap_distances is not None:
-            self._swap_distances = self._swap_distances[cases]
+        if self._guides is not None:
+            self._guides = [self._guides[case] for case in cases.tolist()]
         self._keep(cases)
         return True
 
@@ -186,7 +194,7 @@ class ScoredPolicy(BatchAxisPolicy):
             self._priorities,
             self.goals,
             give_way=execution.give_way,
-            distances=self._swap_distances,
+            guides=self._guides,
             make_way=execution.make_way,
         )
         self.overridden = actions != rankings[..., 0]

@@ -29,6 +29,9 @@ class PibtPolicy(ScoredPolicy):
     def _keep(self, cases: np.ndarray) -> None:
         self._padded = self._padded[cases]
 
+    def _distance_fields(self, obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        return self._padded
+
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]
         target = positions[..., None, :] + ACTIONS + 1  # B x N x 5 x 2, in padded coordinates

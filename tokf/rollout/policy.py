@@ -64,6 +64,11 @@ class LearnedPolicy(ScoredPolicy):
         if self._distances is not None:
             self._distances = self._distances[cases]
 
+    def _distance_fields(self, obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        if self._distances is None:  # a policy without the cost-to-go channel
+            return super()._distance_fields(obstacles, goals)
+        return self._distances
+
     @torch.inference_mode()
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]

@@ -59,6 +59,8 @@ import numpy as np
 
 from tokf.world.grid import ACTIONS, IDLE, _neighbours, valid_targets
 
+_FAR = 1 << 30  # the distance a swap guide reads where no path reaches
+
 
 def initial_priorities(num_agents: int, rngs: list[np.random.Generator]) -> np.ndarray:
     """``B x N`` tie-breaks ``epsilon``: a permutation of ``0, 1/N, ..., (N-1)/N`` per case."""
@@ -79,7 +81,7 @@ def pibt_moves(
     priorities: np.ndarray,
     goals: np.ndarray | None = None,
     give_way: bool = False,
-    distances: np.ndarray | None = None,
+    guides: list[SwapGuide] | None = None,
     make_way: bool = False,
 ) -> np.ndarray:
     """``B x N`` actions of one PIBT step.
@@ -87,16 +89,15 @@ def pibt_moves(
     ``obstacles`` ``B x H x W``; ``positions`` ``B x N x 2`` (pairwise distinct per case);
     ``rankings`` ``B x N x 5``: each agent's actions, most preferred first (actions into
     obstacles or off the map are skipped wherever they stand); ``priorities`` ``B x N``.
-    ``goals`` (``B x N x 2``) is needed by the two options: ``give_way`` (pushed agents give
-    way, see :func:`pibt_case`) and swap, on when ``distances`` is given (``B x N x H x W``,
-    each agent's BFS distance to its goal, any large number where blocked; see
-    :class:`SwapGuide`). ``make_way`` (with swap: it reads the same distances): pushed agents
-    step out of their pusher's way (module docstring).
+    ``goals`` (``B x N x 2``) is needed by ``give_way`` (pushed agents give way, see
+    :func:`pibt_case`). Swap is on when ``guides`` (one :class:`SwapGuide` per case, from
+    :func:`swap_guides`, made once per episode) is given; ``make_way`` (with swap: it reads
+    the guides' distances): pushed agents step out of their pusher's way (module docstring).
     """
-    if (give_way or distances is not None) and goals is None:
-        raise ValueError("pibt_moves: give_way and swap need the agents' goals")
-    if make_way and distances is None:
-        raise ValueError("pibt_moves: make_way reads the swap distances; pass distances")
+    if give_way and goals is None:
+        raise ValueError("pibt_moves: give_way needs the agents' goals")
+    if make_way and guides is None:
+        raise ValueError("pibt_moves: make_way reads the swap guides' distances; pass guides")
     obstacles = np.asarray(obstacles, dtype=bool)
     positions = np.asarray(positions, dtype=np.int64)
     batch, num_agents = positions.shape[:2]
@@ -107,8 +108,7 @@ def pibt_moves(
     cell = target[..., 0] * width + target[..., 1]
     here = positions[..., 0] * width + positions[..., 1]
     order = np.argsort(-priorities, axis=1, kind="stable")
-    goal_cells = None if goals is None else (goals[..., 0] * width + goals[..., 1]).tolist()
-    flat_distances = None if distances is None else distances.reshape(batch, num_agents, -1)
+    goal_cells = (goals[..., 0] * width + goals[..., 1]).tolist() if give_way else None
     actions = np.full((batch, num_agents), IDLE, dtype=np.int64)
     # A push chain can be as long as the team: let the recursion go that deep.
     limit = sys.getrecursionlimit()
@@ -122,20 +122,38 @@ def pibt_moves(
                 )
             ]
             avoid = goal_cells[case] if give_way else None
-            swap = None
-            if flat_distances is not None:
-                swap = SwapGuide(
-                    free=(~obstacles[case]).ravel().tolist(),
-                    width=width,
-                    goals=goal_cells[case],
-                    distance=flat_distances[case].item,
-                )
+            swap = None if guides is None else guides[case]
             actions[case] = pibt_case(
                 candidates, here[case].tolist(), order[case].tolist(), avoid, swap, make_way
             )
     finally:
         sys.setrecursionlimit(limit)
     return actions
+
+
+def swap_guides(
+    obstacles: np.ndarray, goals: np.ndarray, distances: np.ndarray
+) -> list[SwapGuide]:
+    """One :class:`SwapGuide` per case: ``obstacles`` ``B x H x W``, ``goals`` ``B x N x 2``
+    and the distance fields the caller already has, as :func:`tokf.world.grid.distance_fields`
+    gives them (``B x N x (H + 2 pad) x (W + 2 pad)``, any ``pad``; blocked or unreachable
+    cells may read ``-1`` or a large number): no second BFS."""
+    obstacles = np.asarray(obstacles, dtype=bool)
+    goals = np.asarray(goals, dtype=np.int64)
+    height, width = obstacles.shape[1:]
+    pad = (distances.shape[-1] - width) // 2
+    inner = distances[..., pad : pad + height, pad : pad + width]
+    inner = np.where(inner < 0, _FAR, inner).reshape(*inner.shape[:2], -1)
+    goal_cells = (goals[..., 0] * width + goals[..., 1]).tolist()
+    return [
+        SwapGuide(
+            free=(~obstacles[case]).ravel().tolist(),
+            width=width,
+            goals=goal_cells[case],
+            distance=inner[case].ravel().item,
+        )
+        for case in range(len(obstacles))
+    ]
 
 
 @dataclass
