@@ -80,3 +80,23 @@ def test_priority_clock() -> None:
     assert np.allclose(after, np.where(on_goal, epsilon, epsilon + 1))
     again = update_priorities(after, epsilon, np.zeros_like(on_goal))
     assert np.allclose(again[1], epsilon[1] + 2)
+
+
+def test_swap_guides_read_any_padding_of_the_distance_fields_alike() -> None:
+    from tokf.world.grid import distance_fields
+    from tokf.world.pibt import swap_guides
+
+    rng = np.random.default_rng(3)
+    grid = GridMap.random(9, 11, 0.25, rng)
+    goals = sample_instance(grid, 4, rng).goals[None]
+    obstacles = grid.obstacles[None]
+    plain = swap_guides(obstacles, goals, distance_fields(obstacles, goals))[0]
+    for pad, far in ((1, 1 << 30), (5, -1)):  # PIBT's padded fields; a learned policy's
+        padded = swap_guides(obstacles, goals, distance_fields(obstacles, goals, pad, far))[0]
+        assert padded.goals == plain.goals and padded.free == plain.free
+        for agent in range(4):
+            for cell in range(9 * 11):
+                assert padded.to_goal(agent, cell) == plain.to_goal(agent, cell)
+    # Blocked cells read a large distance (never "closer"), whatever the fields said there.
+    blocked = int(np.flatnonzero(grid.obstacles.ravel())[0])
+    assert plain.to_goal(0, blocked) > 9 * 11

@@ -27,7 +27,9 @@ EXECUTIONS = (  # action selection, shield, options
     ("sample", "pibt", {}),
     ("sample", "pibt", {"give_way": True}),
     ("sample", "pibt", {"give_way": True, "swap": True}),
+    ("sample", "pibt", {"give_way": True, "swap": True, "make_way": True}),
 )
+PIBT_OPTIONS = ({}, {"swap": True}, {"swap": True, "make_way": True})
 
 
 def main(argv: list[str]) -> None:
@@ -37,7 +39,7 @@ def main(argv: list[str]) -> None:
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     print(f"agent-steps/s over {args.steps} steps (median of 3), torch threads {args.threads}")
-    print(f"{'policy':<14}{'execution':<22}{'setting':<28}{'agent-steps/s':>14}{'ratio':>8}")
+    print(f"{'policy':<14}{'execution':<36}{'setting':<28}{'agent-steps/s':>14}{'ratio':>8}")
     for agents, cases, size in SETTINGS:
         setting = f"{agents} agents x {cases} cases, {size}x{size}"
         base = None
@@ -49,11 +51,11 @@ def main(argv: list[str]) -> None:
             base = base or rate
             label = "+".join([selection, shield, *options])
             print(
-                f"{'tokf_sage_k3':<14}{label:<22}{setting:<28}"
+                f"{'tokf_sage_k3':<14}{label:<36}{setting:<28}"
                 f"{rate:>14,.0f}{rate / base:>7.2f}x"
             )
-        for swap in (False, True):
-            policy = load_policy("pibt", swap=swap)
+        for options in PIBT_OPTIONS:
+            policy = load_policy("pibt", **options)
             rate = rollout_throughput(agents, cases, size, args.steps, policy)
-            label = "argmax+pibt" + ("+swap" if swap else "")
-            print(f"{'pibt':<14}{label:<22}{setting:<28}{rate:>14,.0f}{rate / base:>7.2f}x")
+            label = "+".join(["argmax", "pibt", *options])
+            print(f"{'pibt':<14}{label:<36}{setting:<28}{rate:>14,.0f}{rate / base:>7.2f}x")
