@@ -3,7 +3,8 @@
 action_selection: null   # argmax | sample (softmax of scores / temperature, seeded per case)
 shield: null             # naive (SPEC §1, the paper's) | pibt (CS-PIBT)
 temperature: null        # sampling temperature (default 1)
-stuck_steps: null        # with argmax: a robot idle this many steps off its goal samples instead
+stuck_steps: null        # a robot going in circles this many steps off its goal re-ranks (stuck_ranking)
+stuck_ranking: null     # sample (softmax at temperature; argmax only) | distance (greedy)
 hold_goal: null         # true: a robot on its goal ranks staying first (PIBT can still push it)
 give_way: null          # true (PIBT): a pushed robot steps anywhere before onto its pusher's goal
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

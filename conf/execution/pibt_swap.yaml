@@ -5,6 +5,7 @@ action_selection: argmax
 shield: pibt
 temperature: null
 stuck_steps: null
+stuck_ranking: null
 hold_goal: null
 give_way: null
 swap: true

@@ -5,6 +5,7 @@ action_selection: argmax
 shield: pibt
 temperature: 3.0
 stuck_steps: 3
+stuck_ranking: null
 hold_goal: null
 give_way: null
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

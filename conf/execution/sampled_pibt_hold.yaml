@@ -4,6 +4,7 @@ action_selection: sample
 shield: pibt
 temperature: null
 stuck_steps: null
+stuck_ranking: null
 hold_goal: true
 give_way: null
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

@@ -5,6 +5,7 @@ action_selection: sample
 shield: pibt
 temperature: null
 stuck_steps: null
+stuck_ranking: null
 hold_goal: null
 give_way: true
 swap: true

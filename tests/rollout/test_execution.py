@@ -26,10 +26,18 @@ EXECUTIONS = [
     {"action_selection": "argmax", "shield": "pibt", "swap": True, "make_way": True},
     {
         "action_selection": "sample",
+        "shield": "naive",
+        "stuck_steps": 2,
+        "stuck_ranking": "distance",
+    },
+    {
+        "action_selection": "sample",
         "shield": "pibt",
         "swap": True,
         "make_way": True,
         "give_way": True,
+        "stuck_steps": 2,
+        "stuck_ranking": "distance",
     },
 ]
 
@@ -97,6 +105,22 @@ def test_a_looping_robot_samples_its_way_out_and_only_then() -> None:
     policy = Oscillate(Execution(shield="pibt", stuck_steps=3, temperature=3.0))
     (outcome,) = rollout(policy, obstacles, starts, goals, np.array([3]))
     assert outcome.paths[0].tolist() == [[4, 4], [5, 4], [4, 4], [5, 4]]
+
+
+def test_a_looping_robot_can_rank_by_its_distance_instead() -> None:
+    obstacles = np.zeros((1, 9, 9), dtype=bool)
+    starts, goals = np.array([[[4, 4]]]), np.array([[[0, 0]]])
+    execution = Execution(shield="pibt", stuck_steps=3, stuck_ranking="distance")
+    (outcome,) = rollout(Oscillate(execution), obstacles, starts, goals, np.array([60]))
+    # It loops until it has gone round for 3 steps, then each greedy step takes it closer
+    # (the loop it falls back into is one row or column nearer): it gets home.
+    assert outcome.paths[0][:4].tolist() == [[4, 4], [5, 4], [4, 4], [5, 4]]
+    assert outcome.success
+    with pytest.raises(ValueError, match="stuck_ranking must be one of"):
+        Execution(stuck_steps=3, stuck_ranking="random")
+    with pytest.raises(ValueError, match="needs stuck_ranking='distance'"):
+        Execution(action_selection="sample", stuck_steps=3)
+    Execution(action_selection="sample", stuck_steps=3, stuck_ranking="distance")
 
 
 def test_hold_goal_keeps_a_robot_home_unless_pushed() -> None:

@@ -17,6 +17,13 @@ Two composable choices, recorded with every evaluation:
   stays decentralized: the learned ranking's short paths where it works, sampling's escape
   where it loops (argmax + PIBT's failures at 40 robots are such loops: two robots next to
   their goals pushing each other round for ever).
+- ``stuck_ranking``: what such a looping robot ranks by for that step: ``sample`` (the
+  softmax at ``temperature``, above; with ``argmax`` only) or ``distance``: its BFS distance
+  to its goal, greedy PIBT's ranking (ties at random), under ``argmax`` or ``sample``. The
+  learned ranking where it works, the greedy one where it goes round in circles: inside
+  POGEMA the learned planner's remaining failures under ``make_way`` are single robots a
+  few cells from home, stepping back and forth beside a robot on its goal that they would
+  have to push.
 - ``hold_goal``: a robot on its goal ranks staying first (what greedy PIBT's distances say).
   Under the PIBT shield a higher-priority robot can still push it away, which is what the
   loops above are made of: measured, it changes little on its own (argmax + PIBT at 40
@@ -45,11 +52,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
-from tokf.world.grid import IDLE, distance_fields, valid_targets
+from tokf.world.grid import ACTIONS, IDLE, distance_fields, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
 STUCK_MEMORY = 4  # the cells a robot remembers to tell a loop (stuck_steps)
+STUCK_RANKINGS = ("sample", "distance")
 SHIELDS = ("naive", "pibt")
 
 
@@ -62,6 +70,7 @@ class Execution:
     temperature: float = 1.0
     seed: int = 0
     stuck_steps: int = 0
+    stuck_ranking: str = "sample"
     hold_goal: bool = False
     give_way: bool = False
     swap: bool = False
@@ -79,6 +88,16 @@ class Execution:
             raise ValueError(f"temperature must be > 0, got {self.temperature}")
         if self.stuck_steps < 0:
             raise ValueError(f"stuck_steps must be >= 0, got {self.stuck_steps}")
+        if self.stuck_ranking not in STUCK_RANKINGS:
+            raise ValueError(
+                f"stuck_ranking must be one of {STUCK_RANKINGS}, got {self.stuck_ranking!r}"
+            )
+        sampling = self.action_selection == "sample"
+        if self.stuck_steps and sampling and self.stuck_ranking == "sample":
+            raise ValueError(
+                "stuck_steps with action_selection='sample' needs stuck_ranking='distance' "
+                "(a sampling robot samples anyway)"
+            )
         if (self.give_way or self.swap) and self.shield != "pibt":
             raise ValueError(
                 f"give_way and swap are options of shield='pibt', got shield={self.shield!r}"
@@ -127,13 +146,42 @@ class ScoredPolicy(BatchAxisPolicy):
         if self.execution.shield == "pibt":
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
-        # Swap's guides (the map, each robot's distance to its goal) are made once an episode,
-        # from the distance fields the policy already holds where it holds them.
-        self._guides = (
-            swap_guides(obstacles, goals, self._distance_fields(obstacles, goals))
-            if self.execution.swap
-            else None
+        # Swap's guides and the greedy ranking of looping robots read each robot's distance to
+        # its goal: made once an episode, from the fields the policy holds where it holds them.
+        greedy = self.execution.stuck_steps and self.execution.stuck_ranking == "distance"
+        fields = (
+            self._distance_fields(obstacles, goals) if self.execution.swap or greedy else None
         )
+        self._guides = swap_guides(obstacles, goals, fields) if self.execution.swap else None
+        self._fields = fields if greedy else None
+
+    def _stuck(self, positions: np.ndarray) -> np.ndarray:
+        """``B x N``: off its goal and going in circles for ``stuck_steps`` steps (every cell it
+        stepped to one of its previous :data:`STUCK_MEMORY`); updates each robot's memory."""
+        if self._recent is None:
+            shape = (*positions.shape[:2], STUCK_MEMORY, 2)
+            self._recent = np.full(shape, -1, dtype=positions.dtype)  # no cell yet
+        seen = (positions[..., None, :] == self._recent).all(-1).any(-1)
+        self._looping = np.where(seen, self._looping + 1, 0)
+        self._recent = np.concatenate([positions[..., None, :], self._recent[..., :-1, :]], -2)
+        off_goal = (positions != self.goals).any(-1)
+        return off_goal & (self._looping >= self.execution.stuck_steps)
+
+    def _greedy_scores(self, positions: np.ndarray, ties: np.ndarray) -> np.ndarray:
+        """``B x N x 5``: minus each move's BFS distance to the robot's goal (``ties`` in [0, 1)
+        break equal ones), ``-inf`` for moves into obstacles or off the map."""
+        fields = self._fields
+        height, width = self.obstacles.shape[1:]
+        pad = (fields.shape[-1] - width) // 2
+        target = positions[..., None, :] + ACTIONS + pad
+        rows = np.clip(target[..., 0], 0, fields.shape[-2] - 1)
+        cols = np.clip(target[..., 1], 0, fields.shape[-1] - 1)
+        batch, num_agents = positions.shape[:2]
+        case = np.arange(batch)[:, None, None]
+        agent = np.arange(num_agents)[None, :, None]
+        distance = fields[case, agent, rows, cols]
+        reachable = valid_targets(self.obstacles, positions) & (distance >= 0)
+        return np.where(reachable, -(distance + 0.5 * ties), -np.inf)
 
     def _distance_fields(self, obstacles: np.ndarray, goals: np.ndarray) -> np.ndarray:
         """Each robot's BFS distance field to its goal, as ``distance_fields`` gives them (any
@@ -150,6 +198,8 @@ class ScoredPolicy(BatchAxisPolicy):
             self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
         if self._guides is not None:
             self._guides = [self._guides[case] for case in cases.tolist()]
+        if self._fields is not None:
+            self._fields = self._fields[cases]
         self._keep(cases)
         return True
 
@@ -160,23 +210,19 @@ class ScoredPolicy(BatchAxisPolicy):
         scores = np.asarray(self._scores(positions), dtype=np.float64)
         execution = self.execution
         sampling = execution.action_selection == "sample"
-        stuck = None
-        if not sampling and execution.stuck_steps:
-            if self._recent is None:
-                shape = (*positions.shape[:2], STUCK_MEMORY, 2)
-                self._recent = np.full(shape, -1, dtype=positions.dtype)  # no cell yet
-            seen = (positions[..., None, :] == self._recent).all(-1).any(-1)
-            self._looping = np.where(seen, self._looping + 1, 0)
-            self._recent = np.concatenate([positions[..., None, :], self._recent[..., :-1, :]], -2)
-            off_goal = (positions != self.goals).any(-1)
-            stuck = off_goal & (self._looping >= execution.stuck_steps)
-        if sampling or (stuck is not None and stuck.any()):
+        stuck = self._stuck(positions) if execution.stuck_steps else None
+        greedy = stuck is not None and execution.stuck_ranking == "distance"
+        if sampling or (stuck is not None and not greedy and stuck.any()):
             # Gumbel-max: argmax of scores/T + Gumbel noise is a sample of softmax(scores/T), and
             # the full sort is a sample without replacement (Gumbel top-k). Drawn for every
             # agent either way, so that a case's stream does not depend on who is stuck.
             noise = np.stack([rng.gumbel(size=scores.shape[1:]) for rng in self._rngs])
             sampled = scores / execution.temperature + noise
             scores = sampled if sampling else np.where(stuck[..., None], sampled, scores)
+        if greedy:
+            # Ties drawn for every agent each step, likewise.
+            ties = np.stack([rng.random(scores.shape[1:]) for rng in self._rngs])
+            scores = np.where(stuck[..., None], self._greedy_scores(positions, ties), scores)
         on_goal = (positions == self.goals).all(-1)
         if execution.hold_goal:
             scores = np.where(on_goal[..., None] & (np.arange(5) == IDLE), np.inf, scores)
