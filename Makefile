@@ -23,14 +23,15 @@ pogema: install
 
 # The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA, PIBT
 # and the expert evaluated on it, the comparison table, Figs 5-6, an animation of the best
-# planner (tokf_sage_k3_ctg_mixed with its best execution, pibt_unstuck), the report.
+# planner (tokf_sage_k3_ctg_mixed with its best execution, pibt_make_way_unstuck), the report.
 BEST := tokf_sage_k3_ctg_mixed
+BEST_EXECUTION := pibt_make_way_unstuck
 demo: install
 	$(BIN)/tokf-generate data=demo
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo
-	$(BIN)/tokf-evaluate policy=$(BEST) execution=pibt_unstuck progress=false \
-		instances=outputs/data/demo/agents_040 out_dir=outputs/eval/demo_best/$(BEST)-pibt_unstuck
-	$(BIN)/tokf-animate eval_dir=outputs/eval/demo_best/$(BEST)-pibt_unstuck \
+	$(BIN)/tokf-evaluate policy=$(BEST) execution=$(BEST_EXECUTION) progress=false \
+		instances=outputs/data/demo/agents_040 out_dir=outputs/eval/demo_best/$(BEST)-$(BEST_EXECUTION)
+	$(BIN)/tokf-animate eval_dir=outputs/eval/demo_best/$(BEST)-$(BEST_EXECUTION) \
 		out_file=outputs/report/animation.gif
 	$(BIN)/tokf-report agents_data=demo
 
