@@ -10,13 +10,13 @@ Two composable choices, recorded with every evaluation:
   decides a valid joint move from the rankings). Under ``argmax`` the ranking is the scores
   sorted; under ``sample`` it is a sample without replacement from the softmax (Gumbel
   top-k). Moves into obstacles or off the map are ranked last.
-- ``stuck_steps`` (k > 0, with ``argmax``): a robot off its goal that has been going in
-  circles for the last k steps (every cell it stepped to was one of its previous
-  :data:`STUCK_MEMORY` cells, staying included) samples its ranking for that step instead,
-  as under ``sample``; the others keep the argmax. Each robot knows this of itself, so it
-  stays decentralized: the learned ranking's short paths where it works, sampling's escape
-  where it loops (argmax + PIBT's failures at 40 robots are such loops: two robots next to
-  their goals pushing each other round for ever).
+- ``stuck_steps`` (k > 0): a robot off its goal that has been going in circles for the last
+  k steps (every cell it stepped to was one of its previous :data:`STUCK_MEMORY` cells,
+  staying included) re-ranks for that step, by ``stuck_ranking``: with ``argmax`` it samples
+  its ranking instead, as under ``sample``; the others keep the argmax. Each robot knows
+  this of itself, so it stays decentralized: the learned ranking's short paths where it
+  works, sampling's escape where it loops (argmax + PIBT's failures at 40 robots are such
+  loops: two robots next to their goals pushing each other round for ever).
 - ``stuck_ranking``: what such a looping robot ranks by for that step: ``sample`` (the
   softmax at ``temperature``, above; with ``argmax`` only) or ``distance``: its BFS distance
   to its goal, greedy PIBT's ranking (ties at random), under ``argmax`` or ``sample``. The
@@ -171,8 +171,7 @@ class ScoredPolicy(BatchAxisPolicy):
         """``B x N x 5``: minus each move's BFS distance to the robot's goal (``ties`` in [0, 1)
         break equal ones), ``-inf`` for moves into obstacles or off the map."""
         fields = self._fields
-        height, width = self.obstacles.shape[1:]
-        pad = (fields.shape[-1] - width) // 2
+        pad = (fields.shape[-1] - self.obstacles.shape[2]) // 2
         target = positions[..., None, :] + ACTIONS + pad
         rows = np.clip(target[..., 0], 0, fields.shape[-2] - 1)
         cols = np.clip(target[..., 1], 0, fields.shape[-1] - 1)
