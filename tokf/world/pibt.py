@@ -96,8 +96,6 @@ def pibt_moves(
     """
     if give_way and goals is None:
         raise ValueError("pibt_moves: give_way needs the agents' goals")
-    if make_way and guides is None:
-        raise ValueError("pibt_moves: make_way reads the swap guides' distances; pass guides")
     obstacles = np.asarray(obstacles, dtype=bool)
     positions = np.asarray(positions, dtype=np.int64)
     batch, num_agents = positions.shape[:2]
