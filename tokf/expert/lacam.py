@@ -32,11 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tokf.expert.solution import Solution, SolverError, SolverTimeout
-from tokf.world.grid import ACTIONS, distance_fields
+from tokf.world.grid import ACTIONS, FAR, distance_fields
 from tokf.world.instance import Instance
 from tokf.world.pibt import pibt_case, swap_guides
-
-_FAR = 1 << 30
 
 
 @dataclass
@@ -68,12 +66,12 @@ class LaCAM:
         self.num_agents = instance.num_agents
         self.rng = np.random.default_rng(seed)
         # One padded BFS field per agent: the five moves of any cell are plain lookups.
-        self.distance = distance_fields(obstacles[None], instance.goals[None], pad=1, far=_FAR)[0]
+        self.distance = distance_fields(obstacles[None], instance.goals[None], pad=1, far=FAR)[0]
         starts = np.asarray(instance.starts, dtype=np.int64)
         goals = np.asarray(instance.goals, dtype=np.int64)
         agents = np.arange(self.num_agents)
         start_distance = self.distance[agents, starts[:, 0] + 1, starts[:, 1] + 1]
-        unreachable = np.flatnonzero(start_distance >= _FAR)
+        unreachable = np.flatnonzero(start_distance >= FAR)
         if unreachable.size:
             raise SolverError(f"lacam: agent {int(unreachable[0])} cannot reach its goal")
         self.lower_bound = int(start_distance.sum())
@@ -107,7 +105,7 @@ class LaCAM:
         # Ties in a random order (< 1 apart, so distances still decide first).
         keys = distance + 0.5 * self.rng.random(distance.shape)
         ranking = np.argsort(keys, axis=1, kind="stable")
-        valid = np.take_along_axis(distance < _FAR, ranking, 1).tolist()
+        valid = np.take_along_axis(distance < FAR, ranking, 1).tolist()
         target = np.take_along_axis(target_rows * self.width + target_cols, ranking, 1).tolist()
         return [
             [(action, cell) for action, cell, ok in zip(actions, targets, oks) if ok]

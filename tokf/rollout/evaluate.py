@@ -412,7 +412,7 @@ def method_label(policy: str, runner) -> str:
     if execution is None:
         return name
     parts = [execution.action_selection, execution.shield]
-    if execution.stuck_steps and execution.stuck_ranking == "distance":
+    if execution.greedy_when_stuck:
         parts.append(f"unstuck {execution.stuck_steps} greedy")
     elif execution.stuck_steps:
         parts.append(f"unstuck {execution.stuck_steps} T{execution.temperature:g}")

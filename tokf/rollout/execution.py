@@ -105,6 +105,11 @@ class Execution:
         if self.make_way and not self.swap:
             raise ValueError("make_way is an option of swap (it reads its distances): set swap")
 
+    @property
+    def greedy_when_stuck(self) -> bool:
+        """Looping robots rank by BFS distance (``stuck_steps``, ``stuck_ranking='distance'``)."""
+        return bool(self.stuck_steps) and self.stuck_ranking == "distance"
+
     def to_dict(self) -> dict:
         return asdict(self)
 
@@ -148,7 +153,7 @@ class ScoredPolicy(BatchAxisPolicy):
             self._priorities = self._epsilon.copy()
         # Swap's guides and the greedy ranking of looping robots read each robot's distance to
         # its goal: made once an episode, from the fields the policy holds where it holds them.
-        greedy = self.execution.stuck_steps and self.execution.stuck_ranking == "distance"
+        greedy = self.execution.greedy_when_stuck
         fields = (
             self._distance_fields(obstacles, goals) if self.execution.swap or greedy else None
         )
@@ -210,7 +215,7 @@ class ScoredPolicy(BatchAxisPolicy):
         execution = self.execution
         sampling = execution.action_selection == "sample"
         stuck = self._stuck(positions) if execution.stuck_steps else None
-        greedy = stuck is not None and execution.stuck_ranking == "distance"
+        greedy = execution.greedy_when_stuck
         if sampling or (stuck is not None and not greedy and stuck.any()):
             # Gumbel-max: argmax of scores/T + Gumbel noise is a sample of softmax(scores/T), and
             # the full sort is a sample without replacement (Gumbel top-k). Drawn for every

@@ -9,9 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from tokf.rollout.execution import Execution, ScoredPolicy
-from tokf.world.grid import ACTIONS, padded_distance_fields
-
-_FAR = 1 << 30  # the distance of a blocked or off-map cell: ranked last
+from tokf.world.grid import ACTIONS, FAR, padded_distance_fields
 
 
 class PibtPolicy(ScoredPolicy):
@@ -24,7 +22,7 @@ class PibtPolicy(ScoredPolicy):
         self.name = "pibt"
 
     def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        self._padded = padded_distance_fields(obstacles, goals, _FAR)
+        self._padded = padded_distance_fields(obstacles, goals, FAR)
 
     def _keep(self, cases: np.ndarray) -> None:
         self._padded = self._padded[cases]

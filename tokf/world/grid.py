@@ -20,6 +20,7 @@ IDLE = 4
 FREE_CHARS = frozenset(".GS")
 BLOCKED_CHARS = frozenset("@OTW#")
 UNREACHABLE = -1
+FAR = 1 << 30  # a distance beyond any path: blocked, unreachable or off-map cells ranked last
 
 
 class MapFormatError(ValueError):

@@ -57,9 +57,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tokf.world.grid import ACTIONS, IDLE, _neighbours, valid_targets
-
-_FAR = 1 << 30  # the distance a swap guide reads where no path reaches
+from tokf.world.grid import ACTIONS, FAR, IDLE, _neighbours, valid_targets
 
 
 def initial_priorities(num_agents: int, rngs: list[np.random.Generator]) -> np.ndarray:
@@ -141,7 +139,7 @@ def swap_guides(
     height, width = obstacles.shape[1:]
     pad = (distances.shape[-1] - width) // 2
     inner = distances[..., pad : pad + height, pad : pad + width]
-    inner = np.where(inner < 0, _FAR, inner).reshape(*inner.shape[:2], -1)
+    inner = np.where(inner < 0, FAR, inner).reshape(*inner.shape[:2], -1)
     goal_cells = (goals[..., 0] * width + goals[..., 1]).tolist()
     return [
         SwapGuide(
