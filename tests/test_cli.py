@@ -128,8 +128,8 @@ def test_evaluate_with_li_protocol_and_an_execution(tmp_path, smoke_dataset):
     assert summary["protocol"] == "li"
     assert summary["execution"] == {
         "action_selection": "sample", "shield": "pibt", "temperature": 1.0, "seed": 0,
-        "stuck_steps": 0, "stuck_ranking": "sample", "hold_goal": False, "give_way": False,
-        "swap": False, "make_way": False,
+        "stuck_steps": 0, "stuck_ranking": "sample", "stuck_until_goal": False,
+        "hold_goal": False, "give_way": False, "swap": False, "make_way": False,
     }
     assert summary["success_rate"] == summary["success_rate_latched"]
     header = (out / "results.csv").read_text().splitlines()[0].split(",")

@@ -5,6 +5,7 @@ shield: null             # naive (SPEC §1, the paper's) | pibt (CS-PIBT)
 temperature: null        # sampling temperature (default 1)
 stuck_steps: null        # a robot going in circles this many steps off its goal re-ranks (stuck_ranking)
 stuck_ranking: null     # sample (softmax at temperature; argmax only) | distance (greedy)
+stuck_until_goal: null  # true (with stuck_steps): a robot found looping keeps that ranking till home
 hold_goal: null         # true: a robot on its goal ranks staying first (PIBT can still push it)
 give_way: null          # true (PIBT): a pushed robot steps anywhere before onto its pusher's goal
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

@@ -8,6 +8,7 @@ shield: pibt
 temperature: null
 stuck_steps: 2
 stuck_ranking: distance
+stuck_until_goal: null
 hold_goal: null
 give_way: true
 swap: true

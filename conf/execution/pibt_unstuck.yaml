@@ -6,6 +6,7 @@ shield: pibt
 temperature: 3.0
 stuck_steps: 3
 stuck_ranking: null
+stuck_until_goal: null
 hold_goal: null
 give_way: null
 swap: null              # true (PIBT): robots that must pass in a corridor back up to a junction

@@ -6,6 +6,7 @@ shield: pibt
 temperature: null
 stuck_steps: null
 stuck_ranking: null
+stuck_until_goal: null
 hold_goal: null
 give_way: true
 swap: true

@@ -39,6 +39,16 @@ EXECUTIONS = [
         "stuck_steps": 2,
         "stuck_ranking": "distance",
     },
+    {
+        "action_selection": "argmax",
+        "shield": "pibt",
+        "swap": True,
+        "make_way": True,
+        "give_way": True,
+        "stuck_steps": 2,
+        "stuck_ranking": "distance",
+        "stuck_until_goal": True,
+    },
 ]
 
 
@@ -121,6 +131,26 @@ def test_a_looping_robot_can_rank_by_its_distance_instead() -> None:
     with pytest.raises(ValueError, match="needs stuck_ranking='distance'"):
         Execution(action_selection="sample", stuck_steps=3)
     Execution(action_selection="sample", stuck_steps=3, stuck_ranking="distance")
+
+
+def test_until_goal_a_robot_found_looping_keeps_the_greedy_ranking_till_home() -> None:
+    obstacles = np.zeros((1, 9, 9), dtype=bool)
+    starts, goals = np.array([[[4, 4]]]), np.array([[[0, 0]]])
+    arrival = {}
+    for until_goal in (False, True):
+        execution = Execution(
+            shield="pibt", stuck_steps=3, stuck_ranking="distance", stuck_until_goal=until_goal
+        )
+        (outcome,) = rollout(Oscillate(execution), obstacles, starts, goals, np.array([60]))
+        assert outcome.success
+        path = outcome.paths[0]
+        assert path[:4].tolist() == [[4, 4], [5, 4], [4, 4], [5, 4]]  # the loop is seen first
+        arrival[until_goal] = len(path) - 1
+    # Found looping at (5, 4) after 3 steps, then only greedy steps: 5 + 4 more to (0, 0).
+    assert arrival[True] == 3 + 9
+    assert arrival[False] > arrival[True]  # stepping back to its own ranking, it loops again
+    with pytest.raises(ValueError, match="stuck_until_goal is an option of stuck_steps"):
+        Execution(shield="pibt", stuck_until_goal=True)
 
 
 def test_hold_goal_keeps_a_robot_home_unless_pushed() -> None:

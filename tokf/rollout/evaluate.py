@@ -416,6 +416,8 @@ def method_label(policy: str, runner) -> str:
         parts.append(f"unstuck {execution.stuck_steps} greedy")
     elif execution.stuck_steps:
         parts.append(f"unstuck {execution.stuck_steps} T{execution.temperature:g}")
+    if execution.stuck_until_goal:
+        parts.append("until goal")
     if execution.hold_goal:
         parts.append("hold goal")
     if execution.give_way:

@@ -24,6 +24,12 @@ Two composable choices, recorded with every evaluation:
   POGEMA the learned planner's remaining failures under ``make_way`` are single robots a
   few cells from home, stepping back and forth beside a robot on its goal that they would
   have to push.
+- ``stuck_until_goal`` (with ``stuck_steps``): a robot found going in circles keeps that
+  ranking until it reaches its goal, not only for the steps it loops. Why: a robot that
+  stops looping goes back to its learned ranking, which leads it back into the loop; inside
+  POGEMA's mazes the learned planner's failures under ``pibt_make_way_unstuck`` are such
+  loops of two or three robots round a corridor's goals (a robot on its goal pushed aside and
+  back by one whose goal lies behind it).
 - ``hold_goal``: a robot on its goal ranks staying first (what greedy PIBT's distances say).
   Under the PIBT shield a higher-priority robot can still push it away, which is what the
   loops above are made of: measured, it changes little on its own (argmax + PIBT at 40
@@ -71,6 +77,7 @@ class Execution:
     seed: int = 0
     stuck_steps: int = 0
     stuck_ranking: str = "sample"
+    stuck_until_goal: bool = False
     hold_goal: bool = False
     give_way: bool = False
     swap: bool = False
@@ -92,6 +99,8 @@ class Execution:
             raise ValueError(
                 f"stuck_ranking must be one of {STUCK_RANKINGS}, got {self.stuck_ranking!r}"
             )
+        if self.stuck_until_goal and not self.stuck_steps:
+            raise ValueError("stuck_until_goal is an option of stuck_steps (k > 0): set it")
         sampling = self.action_selection == "sample"
         if self.stuck_steps and sampling and self.stuck_ranking == "sample":
             raise ValueError(
@@ -147,6 +156,7 @@ class ScoredPolicy(BatchAxisPolicy):
         self._prepare(obstacles, goals)
         self._rngs = case_rngs(self.execution.seed, obstacles, goals)
         self._looping = np.zeros(goals.shape[:2], dtype=np.int64)  # steps going in circles
+        self._was_stuck = np.zeros(goals.shape[:2], dtype=bool)  # for stuck_until_goal
         self._recent = None  # B x N x STUCK_MEMORY x 2: the robots' previous cells
         if self.execution.shield == "pibt":
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
@@ -162,7 +172,8 @@ class ScoredPolicy(BatchAxisPolicy):
 
     def _stuck(self, positions: np.ndarray) -> np.ndarray:
         """``B x N``: off its goal and going in circles for ``stuck_steps`` steps (every cell it
-        stepped to one of its previous :data:`STUCK_MEMORY`); updates each robot's memory."""
+        stepped to one of its previous :data:`STUCK_MEMORY`), or, with ``stuck_until_goal``,
+        at any step since, until it reaches its goal; updates each robot's memory."""
         if self._recent is None:
             shape = (*positions.shape[:2], STUCK_MEMORY, 2)
             self._recent = np.full(shape, -1, dtype=positions.dtype)  # no cell yet
@@ -170,7 +181,11 @@ class ScoredPolicy(BatchAxisPolicy):
         self._looping = np.where(seen, self._looping + 1, 0)
         self._recent = np.concatenate([positions[..., None, :], self._recent[..., :-1, :]], -2)
         off_goal = (positions != self.goals).any(-1)
-        return off_goal & (self._looping >= self.execution.stuck_steps)
+        stuck = off_goal & (self._looping >= self.execution.stuck_steps)
+        if self.execution.stuck_until_goal:
+            stuck |= off_goal & self._was_stuck
+            self._was_stuck = stuck
+        return stuck
 
     def _greedy_scores(self, positions: np.ndarray, ties: np.ndarray) -> np.ndarray:
         """``B x N x 5``: minus each move's BFS distance to the robot's goal (``ties`` in [0, 1)
@@ -196,7 +211,7 @@ class ScoredPolicy(BatchAxisPolicy):
         cases = np.asarray(cases, dtype=np.int64)
         self.obstacles, self.goals = self.obstacles[cases], self.goals[cases]
         self._rngs = [self._rngs[case] for case in cases]
-        self._looping = self._looping[cases]
+        self._looping, self._was_stuck = self._looping[cases], self._was_stuck[cases]
         self._recent = None if self._recent is None else self._recent[cases]
         if self.execution.shield == "pibt":
             self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]

@@ -197,6 +197,7 @@ def load_policy(
     seed: int | None = None,
     stuck_steps: int | None = None,
     stuck_ranking: str | None = None,
+    stuck_until_goal: bool | None = None,
     hold_goal: bool | None = None,
     give_way: bool | None = None,
     swap: bool | None = None,
@@ -208,11 +209,11 @@ def load_policy(
 
     The result's ``reset(obstacles, goals)`` / ``act(positions)`` take one case or a batch.
     ``action_selection`` (``argmax``/``sample``), ``shield`` (``naive``/``pibt``),
-    ``temperature``, ``stuck_steps``, ``stuck_ranking``, ``hold_goal``, ``give_way``, ``swap``,
-    ``make_way`` and ``seed`` override the execution a policy file carries (argmax + naive
-    where it carries none; see :mod:`tokf.rollout.execution`); they apply to learned policies
-    and to ``"pibt"``. ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a
-    SAGE-family policy picks neighbours at evaluation.
+    ``temperature``, ``stuck_steps``, ``stuck_ranking``, ``stuck_until_goal``, ``hold_goal``,
+    ``give_way``, ``swap``, ``make_way`` and ``seed`` override the execution a policy file
+    carries (argmax + naive where it carries none; see :mod:`tokf.rollout.execution`); they
+    apply to learned policies and to ``"pibt"``. ``eval_sampling`` (``"full"`` or ``"sample"``)
+    overrides how a SAGE-family policy picks neighbours at evaluation.
     """
     overrides = {
         "action_selection": action_selection,
@@ -220,6 +221,7 @@ def load_policy(
         "temperature": temperature,
         "stuck_steps": stuck_steps,
         "stuck_ranking": stuck_ranking,
+        "stuck_until_goal": stuck_until_goal,
         "hold_goal": hold_goal,
         "give_way": give_way,
         "swap": swap,
