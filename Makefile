@@ -25,7 +25,7 @@ pogema: install
 # and the expert evaluated on it, the comparison table, Figs 5-6, an animation of the best
 # planner (tokf_sage_k3_ctg_mixed with its best execution, pibt_make_way_unstuck), the report.
 BEST := tokf_sage_k3_ctg_mixed
-BEST_EXECUTION := pibt_make_way_unstuck
+BEST_EXECUTION := pibt_make_way_until_goal
 demo: install
 	$(BIN)/tokf-generate data=demo
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name fig5_6 eval_data=demo

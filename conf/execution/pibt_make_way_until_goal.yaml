@@ -2,8 +2,9 @@
 # and make way, greedy ranking for a robot that has gone in circles for 2 steps off its goal),
 # and a robot found looping keeps the greedy ranking until it reaches its goal: back on its
 # learned ranking it walked back into the loop (inside POGEMA's mazes, two or three robots
-# round a corridor's goals). Replayed on the mazes' failures of pibt_make_way_unstuck: 24 agents
-# 5/5 solved, 32 and 48 agents CSR 0.94 -> 0.98 and 0.88 -> 0.94.
+# round a corridor's goals). POGEMA mazes CSR 8..64: 1/1/1/0.98/0.94/0.86 (pibt_make_way_unstuck
+# 1/1/0.96/0.94/0.88/0.77), random 1/1/1/1/0.99/0.98 (the same but 0.99 at 32), sums of costs
+# on the random maps 1-3% above pibt_make_way_unstuck's; below greedy PIBT's with make way on both.
 action_selection: argmax
 shield: pibt
 temperature: null
