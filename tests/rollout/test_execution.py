@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from support import random_cases
+from omegaconf import OmegaConf
+from support import REPO, random_cases
 
 from tokf.rollout.evaluate import horizon
 from tokf.rollout.execution import Execution, ScoredPolicy
@@ -63,6 +64,17 @@ class FixedScores(ScoredPolicy):
 
     def _scores(self, positions):
         return np.broadcast_to(self.scores, (*positions.shape[:2], 5))
+
+
+def test_every_execution_config_is_a_valid_execution() -> None:
+    # Each file of the Hydra group names every key (null: keep the policy file's), so that
+    # one-key overrides compose; the settings it fixes must make a valid Execution.
+    files = sorted((REPO / "conf" / "execution").glob("*.yaml"))
+    assert len(files) > 10
+    for file in files:
+        values = OmegaConf.to_container(OmegaConf.load(file))
+        assert set(values) == set(Execution.__dataclass_fields__) - {"seed"}, file.name
+        Execution.from_dict({k: v for k, v in values.items() if v is not None})
 
 
 def test_bad_execution_settings_name_the_problem() -> None:
