@@ -4,7 +4,7 @@
 # learned ranking it walked back into the loop (inside POGEMA's mazes, two or three robots
 # round a corridor's goals). POGEMA mazes CSR 8..64: 1/1/1/0.98/0.94/0.86 (pibt_make_way_unstuck
 # 1/1/0.96/0.94/0.88/0.77), random 1/1/1/1/0.99/0.98 (the same but 0.99 at 32), sums of costs
-# on the random maps 1-3% above pibt_make_way_unstuck's; below greedy PIBT's with make way on both.
+# on the random maps 0-3% above pibt_make_way_unstuck's; below greedy PIBT's with make way on both.
 action_selection: argmax
 shield: pibt
 temperature: null
