@@ -56,10 +56,9 @@ from itertools import combinations
 import numpy as np
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
-from tokf.world.grid import ACTIONS, IDLE, padded_distance_fields, valid_targets
+from tokf.world.grid import ACTIONS, FAR, IDLE, padded_distance_fields, valid_targets
 
 EPSILON = 1e-9  # slack of the feasibility tests: candidates come from 2x2/3x3 solves
-_FAR = np.iinfo(np.int32).max  # BFS distance of blocked / unreachable / off-map cells
 
 
 def orca_lines(
@@ -316,7 +315,7 @@ class OrcaPolicy(BatchAxisPolicy):
         batch, num_agents = goals.shape[:2]
         height, width = self.obstacles.shape[1:]
         # Each agent's next move from every cell, once: the per-step cost is then one lookup.
-        padded = padded_distance_fields(self.obstacles, goals, _FAR)
+        padded = padded_distance_fields(self.obstacles, goals, FAR)
         here = padded[..., 1:-1, 1:-1]
         around = np.stack(
             [
@@ -326,7 +325,7 @@ class OrcaPolicy(BatchAxisPolicy):
         )
         best = around.argmin(0)  # first minimum: ties go in ACTIONS order
         closer = np.take_along_axis(around, best[None], 0)[0] < here
-        self._next_action = np.where(closer & (here > 0) & (here < _FAR), best, IDLE)
+        self._next_action = np.where(closer & (here > 0) & (here < FAR), best, IDLE)
         self._rngs = case_rngs(self.seed, self.obstacles, goals)
         self._velocity = np.zeros((batch, num_agents, 2))
         self._previous: np.ndarray | None = None
