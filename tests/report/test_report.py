@@ -220,6 +220,14 @@ def test_pogema_suites_are_tabled_beside_the_published_rows(eval_dir, tmp_path):
              "SoC": 120},
         ]
     ).to_csv(folder / "suite.csv", index=False)
+    # A selection run in tokf's world is not a run inside POGEMA: left out of the table.
+    selection = eval_dir / "pogema_random" / "selection"
+    selection.mkdir()
+    pd.DataFrame(
+        [{"method": "tokf (sample, pibt)", "num_agents": 8, "episodes": 2, "CSR": 1.0,
+          "ISR": 1.0, "SoC": 90}]
+    ).to_csv(selection / "suite.csv", index=False)
+    (selection / "summary.json").write_text(json.dumps({"simulator": "tokf"}))
     out = tmp_path / "report"
     text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
     assert "### pogema_random: CSR" in text

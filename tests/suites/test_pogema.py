@@ -16,6 +16,7 @@ from tokf.suites.pogema_suite import (
     PogemaError,
     PogemaProcess,
     PogemaSuite,
+    episode_key,
     metrics_match,
     pogema_metrics,
     run_suite,
@@ -38,7 +39,7 @@ def pogema_python():
     return pogema_suite.pogema_python(pogema_suite.DEFAULT_VENV)
 
 
-def random_suite(maps: int, agents: list[int]) -> PogemaSuite:
+def random_suite(maps: int, agents: list[int], **options) -> PogemaSuite:
     return PogemaSuite(
         name="pogema_random",
         maps_file=str(SHARED / "01-random-maps.yaml"),
@@ -47,6 +48,7 @@ def random_suite(maps: int, agents: list[int]) -> PogemaSuite:
         max_maps=maps,
         grid_config=SETTINGS,
         published=["LaCAM", "SCRIMP"],
+        **options,
     )
 
 
@@ -123,20 +125,25 @@ def test_a_wrong_action_order_is_caught(pogema_python, monkeypatch) -> None:
         run_suite(Cycle(), random_suite(1, [8]), progress=False)
 
 
-def test_tokf_evaluate_runs_a_suite_and_tables_it_beside_the_published(
-    pogema_python, tmp_path
-) -> None:
-    out = tmp_path / "eval"
+def evaluate_pibt_on_two_maps(out, *overrides: str):
+    """``tokf-evaluate suite=pogema_random policy=pibt`` on its first two maps; ``out``."""
     done = run(
         "tokf-evaluate",
         "suite=pogema_random",
         "policy=pibt",
         "suite.max_maps=2",
-        "suite.num_agents=[8,16]",
+        *overrides,
         f"out_dir={out}",
         "progress=false",
     )
     assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_tokf_evaluate_runs_a_suite_and_tables_it_beside_the_published(
+    pogema_python, tmp_path
+) -> None:
+    out = evaluate_pibt_on_two_maps(tmp_path / "eval", "suite.num_agents=[8,16]")
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert len(rows) == 4 and {r["shield"] for r in rows} == {"pibt"}
     assert all(r["metrics_match"] == "True" for r in rows)
@@ -152,3 +159,70 @@ def test_suite_and_instances_together_is_an_error(tmp_path) -> None:
         "tokf-evaluate", "suite=pogema_random", "policy=pibt", "instances=x", f"out_dir={tmp_path}"
     )
     assert done.returncode == 2 and "not both" in done.stderr
+
+
+def test_tokfs_world_replays_pogemas_episodes_move_for_move(pogema_python, tmp_path) -> None:
+    inside = run_suite(PibtPolicy(), random_suite(4, [8, 64]), progress=False)
+    episodes_file = tmp_path / "episodes.jsonl"
+    replay = random_suite(4, [8, 64], simulator="tokf", episodes_file=str(episodes_file))
+    replayed = run_suite(PibtPolicy(), replay, progress=False)
+    assert len(episodes_file.read_text().splitlines()) == 8  # POGEMA made each episode once
+    assert {r.ours["CSR"] for r in inside} == {0.0, 1.0}  # solved and failed episodes both
+    for pogema_run, tokf_run in zip(inside, replayed):
+        assert np.array_equal(pogema_run.outcome.paths, tokf_run.outcome.paths)
+        assert pogema_run.ours == tokf_run.ours and tokf_run.reported == {}
+
+
+def test_tokfs_world_needs_pogema_only_for_episodes_it_lacks(pogema_python, tmp_path) -> None:
+    replay = random_suite(2, [8], simulator="tokf", episodes_file=str(tmp_path / "e.jsonl"))
+    first = run_suite(PibtPolicy(), replay, progress=False)
+
+    class NoPogema:
+        def __init__(self, *_):
+            raise AssertionError("POGEMA was started although every episode was cached")
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pogema_suite, "PogemaProcess", NoPogema)
+        again = run_suite(PibtPolicy(), replay, progress=False)
+    assert [r.ours for r in again] == [r.ours for r in first]
+    # One more team size: POGEMA makes only those, the cached ones stay.
+    wider = random_suite(2, [8, 16], simulator="tokf", episodes_file=str(tmp_path / "e.jsonl"))
+    assert len(run_suite(PibtPolicy(), wider, progress=False)) == 4
+    assert len((tmp_path / "e.jsonl").read_text().splitlines()) == 4
+
+
+def test_a_changed_map_or_setting_is_a_new_episode() -> None:
+    episode = random_suite(1, [8]).episodes()[0]
+    longer = {**episode, "grid_config": {**episode["grid_config"], "max_episode_steps": 256}}
+    other_map = {**episode, "grid_config": {**episode["grid_config"], "map": "..\n.."}}
+    assert len({episode_key(e) for e in (episode, longer, other_map)}) == 3
+    assert episode_key(episode) == episode_key(dict(episode))
+
+
+def test_a_corrupt_episodes_file_is_named_with_its_line(tmp_path) -> None:
+    episodes_file = tmp_path / "episodes.jsonl"
+    record = {"key": "k", "obstacles": ["."], "positions": [[0, 0]], "targets": [[0, 0]]}
+    episodes_file.write_text(json.dumps(record) + "\n{not json\n")
+    suite = random_suite(1, [8], simulator="tokf", episodes_file=str(episodes_file))
+    with pytest.raises(ValueError, match=r"episodes.jsonl:2: not an episode record"):
+        run_suite(PibtPolicy(), suite, progress=False)
+    assert episodes_file.read_text().startswith(json.dumps(record))  # left as it was
+
+
+def test_an_unknown_simulator_is_an_error() -> None:
+    with pytest.raises(ValueError, match=r"simulator must be one of \('pogema', 'tokf'\)"):
+        random_suite(1, [8], simulator="gym")
+
+
+def test_tokf_evaluate_on_tokfs_world_says_so(pogema_python, tmp_path) -> None:
+    out = evaluate_pibt_on_two_maps(
+        tmp_path / "eval",
+        "suite.num_agents=[8]",
+        "suite.simulator=tokf",
+        f"suite.episodes_file={tmp_path / 'episodes.jsonl'}",
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["simulator"] == "tokf" and summary["metrics_mismatched"] == 0
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 2 and {r["metrics_match"] for r in rows} == {""}
+    assert "in tokf's world on POGEMA 1.4.0's episodes" in (out / "suite.md").read_text()

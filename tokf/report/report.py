@@ -163,12 +163,24 @@ def _fig9_section(summary: pd.DataFrame, out_dir: Path, data: str, protocol: str
     )
 
 
+def _simulator(summary: Path) -> str:
+    """The world a suite's run stepped in (runs from before the choice existed: POGEMA)."""
+    if not summary.is_file():
+        return "pogema"
+    return json.loads(summary.read_text()).get("simulator", "pogema")
+
+
 def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
     """Every POGEMA suite evaluated under ``eval_dir``: CSR per team size, beside the
-    published rows of the same episodes."""
+    published rows of the same episodes. Runs in tokf's world (``suite.simulator=tokf``, for
+    choosing settings) are left out: the section is of runs inside POGEMA."""
     tables = []
     for suite_dir in sorted(Path(eval_dir).glob("pogema_*")):
-        frames = [pd.read_csv(path) for path in sorted(suite_dir.glob("*/suite.csv"))]
+        frames = [
+            pd.read_csv(path)
+            for path in sorted(suite_dir.glob("*/suite.csv"))
+            if _simulator(path.with_name("summary.json")) == "pogema"
+        ]
         if not frames:
             continue
         rows = pd.concat(frames).drop_duplicates(subset=["method", "num_agents"])

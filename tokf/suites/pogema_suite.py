@@ -27,11 +27,20 @@ POGEMA's conventions, and how ours map to them:
   :func:`pogema_metrics` reproduces). Our ``flowtime`` column keeps SPEC's definition
   (``max_episode_steps`` for an agent off its goal at the end).
 - Agents are read from POGEMA's positions, never from its agents channel (POGEMA PR #51).
+
+``simulator: tokf`` runs the same episodes in tokf's own world instead (:class:`TokfWorld`):
+POGEMA only makes them (a reset per episode: obstacles, starts, targets, cached in
+``episodes_file``), tokf's joint-move rules step them. A valid joint move is one both worlds
+move alike, so a policy's episodes, CSR and SoC come out as inside POGEMA (tested episode by
+episode) without POGEMA's per-step round trip: for choosing settings on a suite's episodes
+(e.g. ``suite.seeds=[1]``, held out from the seed-0 test episodes). Published comparisons
+stay ``simulator: pogema``.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import logging
@@ -50,7 +59,7 @@ from tqdm import tqdm
 from tokf.rollout.rollout import CaseOutcome, case_outcome, compact_batch
 from tokf.suites import suite_from_config
 from tokf.world import IDLE, shield
-from tokf.world.grid import parse_rows
+from tokf.world.grid import atomic_write_text, parse_rows
 
 log = logging.getLogger(__name__)
 
@@ -60,8 +69,10 @@ POGEMA_VERSION = "1.4.0"
 SERVER = Path(__file__).with_name("pogema_env.py")
 # tokf's action a is POGEMA's TO_POGEMA[a]: up 1, left 3, down 2, right 4, idle 0.
 TO_POGEMA = np.array([1, 3, 2, 4, 0], dtype=np.int64)
+FROM_POGEMA = np.argsort(TO_POGEMA)  # POGEMA's action a is tokf's FROM_POGEMA[a]
 POGEMA_MOVES = np.array([[0, 0], [-1, 0], [1, 0], [0, -1], [0, 1]])  # GridConfig.MOVES
 METRICS = ("CSR", "ISR", "SoC")
+SIMULATORS = ("pogema", "tokf")
 
 
 class PogemaError(RuntimeError):
@@ -145,10 +156,22 @@ class PogemaSuite:
     grid_config: dict = field(default_factory=dict)
     published: list[str] = field(default_factory=list)
     max_maps: int | None = None  # the first maps only (quick runs, tests); null: all
+    simulator: str = "pogema"  # or "tokf": POGEMA's episodes in tokf's world (TokfWorld)
+    episodes_file: str | None = None  # simulator tokf's cache; null: outputs/suites/<name>...
+
+    def __post_init__(self) -> None:
+        if self.simulator not in SIMULATORS:
+            raise ValueError(
+                f"suite {self.name}: simulator must be one of {SIMULATORS}, got {self.simulator!r}"
+            )
 
     @classmethod
     def from_config(cls, config: dict) -> PogemaSuite:
         return suite_from_config(cls, config)
+
+    def episodes_path(self) -> Path:
+        default = REPO / "outputs" / "suites" / f"{self.name}.episodes.jsonl"
+        return Path(self.episodes_file) if self.episodes_file else default
 
     def maps(self) -> dict[str, str]:
         path = Path(self.maps_file)
@@ -207,6 +230,114 @@ def pogema_metrics(trajectory: np.ndarray, goals: np.ndarray) -> dict:
     }
 
 
+def episode_key(episode: dict) -> str:
+    """An episode's name in an episodes file: map, team size, seed and a digest of its whole
+    ``GridConfig`` (map rows and settings), so that a changed map or setting is a new episode."""
+    config = json.dumps(episode["grid_config"], sort_keys=True)
+    digest = hashlib.sha256(config.encode()).hexdigest()[:16]
+    return f"{episode['map_name']}-n{episode['num_agents']}-s{episode['seed']}-{digest}"
+
+
+def _read_episodes_file(path: Path) -> dict[str, dict]:
+    states: dict[str, dict] = {}
+    if not path.is_file():
+        return states
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        try:
+            record = json.loads(line)
+            states[record["key"]] = {k: record[k] for k in ("obstacles", "positions", "targets")}
+        except (json.JSONDecodeError, KeyError, TypeError) as error:
+            raise ValueError(
+                f"{path}:{number}: not an episode record ({type(error).__name__}: {error}); "
+                "delete the file to have POGEMA make the episodes again"
+            ) from error
+    return states
+
+
+def pogema_episodes(
+    suite: PogemaSuite, episodes: list[dict], venv: str | Path = DEFAULT_VENV
+) -> dict[str, dict]:
+    """POGEMA's reset state (obstacles, positions, targets) of every episode, by
+    :func:`episode_key`: read from ``suite.episodes_path()``; the ones missing there are made by
+    POGEMA (a reset each, no step) and added to the file, which is rewritten whole and
+    atomically, so an interrupted run never loses the episodes it had."""
+    path = suite.episodes_path()
+    states = _read_episodes_file(path)
+    missing = [episode for episode in episodes if episode_key(episode) not in states]
+    if missing:
+        log.info(
+            "%d of %d episodes not in %s: POGEMA makes them", len(missing), len(episodes), path
+        )
+        with PogemaProcess(pogema_python(venv)) as process:
+            answer = process.request({"op": "reset", "episodes": missing})
+        for episode, state in zip(missing, answer["episodes"]):
+            states[episode_key(episode)] = state
+        lines = [json.dumps({"key": key, **state}) for key, state in sorted(states.items())]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, "\n".join(lines) + "\n")
+    return {episode_key(episode): states[episode_key(episode)] for episode in episodes}
+
+
+def _padded_obstacles(maps: list[np.ndarray]) -> np.ndarray:
+    # Pad every map to one shape with obstacles: cells off a map read as obstacles anyway, so
+    # observations, distances and graphs are unchanged, and a whole team size is one batch.
+    height = max(m.shape[0] for m in maps)
+    width = max(m.shape[1] for m in maps)
+    obstacles = np.ones((len(maps), height, width), dtype=bool)
+    for index, grid in enumerate(maps):
+        obstacles[index, : grid.shape[0], : grid.shape[1]] = grid
+    return obstacles
+
+
+class TokfWorld:
+    """POGEMA's episodes stepped by tokf's joint-move rules (SPEC §1, :func:`tokf.world.shield`),
+    answering :class:`PogemaProcess`'s requests: an episode ends when every agent stands on
+    its target at one step or after ``max_episode_steps``, as inside POGEMA with
+    ``on_target='nothing'``; actions come in POGEMA's order. It reports no metrics of its own
+    (``pogema_metrics`` computes them from the positions, as for POGEMA)."""
+
+    def __init__(self, states: dict[str, dict]) -> None:
+        self.states = states
+
+    def request(self, message: dict) -> dict:
+        if message["op"] == "reset":
+            episodes = message["episodes"]
+            states = [self.states[episode_key(episode)] for episode in episodes]
+            maps = [
+                parse_rows(s["obstacles"], source=e["map_name"]) for s, e in zip(states, episodes)
+            ]
+            self.obstacles = _padded_obstacles(maps)
+            self.positions = np.array([s["positions"] for s in states], dtype=np.int64)
+            self.targets = np.array([s["targets"] for s in states], dtype=np.int64)
+            self.limit = int(episodes[0]["grid_config"].get("max_episode_steps", 64))
+            self.steps = 0
+            self.done = np.zeros(len(states), dtype=bool)
+            self.rng = np.random.default_rng(0)  # ties of an invalid joint move only
+            return {"episodes": states}
+        if message["op"] == "step":
+            actions = FROM_POGEMA[np.asarray(message["actions"], dtype=np.int64)]
+            moved = shield(self.obstacles, self.positions, actions, self.rng).positions
+            self.positions = np.where(self.done[:, None, None], self.positions, moved)
+            self.steps += 1
+            on_target = (self.positions == self.targets).all(-1).all(-1)
+            self.done |= on_target | (self.steps >= self.limit)
+            return {
+                "positions": self.positions.tolist(),
+                "done": self.done.tolist(),
+                "metrics": [None] * len(self.done),
+            }
+        raise PogemaError(f"tokf's world: unknown op {message['op']!r}")
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> TokfWorld:
+        return self
+
+    def __exit__(self, *_) -> None:
+        self.close()
+
+
 @dataclass
 class EpisodeResult:
     """One episode: its instance, what happened, and POGEMA's own metrics."""
@@ -222,7 +353,7 @@ class EpisodeResult:
 
 def run_team(
     policy,
-    process: PogemaProcess,
+    process: PogemaProcess | TokfWorld,
     episodes: list[dict],
     seed: int = 0,
 ) -> list[EpisodeResult]:
@@ -230,13 +361,7 @@ def run_team(
     answer = process.request({"op": "reset", "episodes": episodes})
     states = answer["episodes"]
     maps = [parse_rows(s["obstacles"], source=e["map_name"]) for s, e in zip(states, episodes)]
-    height = max(m.shape[0] for m in maps)
-    width = max(m.shape[1] for m in maps)
-    # Pad every map to one shape with obstacles: cells off a map read as obstacles anyway, so
-    # observations, distances and graphs are unchanged, and the whole team size is one batch.
-    obstacles = np.ones((len(maps), height, width), dtype=bool)
-    for index, grid in enumerate(maps):
-        obstacles[index, : grid.shape[0], : grid.shape[1]] = grid
+    obstacles = _padded_obstacles(maps)
     positions = np.array([s["positions"] for s in states], dtype=np.int64)
     goals = np.array([s["targets"] for s in states], dtype=np.int64)
     batch, num_agents = goals.shape[:2]
@@ -306,15 +431,19 @@ def run_suite(
     progress: bool = True,
     desc: str = "pogema",
 ) -> list[EpisodeResult]:
-    """Every episode of ``suite`` inside POGEMA, one team size (one batch) at a time."""
+    """Every episode of ``suite`` inside POGEMA (or, ``simulator: tokf``, in tokf's world), one
+    team size (one batch) at a time."""
     episodes = suite.episodes()
     by_team: dict[int, list[dict]] = defaultdict(list)
     for episode in episodes:
         by_team[episode["num_agents"]].append(episode)
-    python = pogema_python(venv)
+    if suite.simulator == "tokf":
+        world = TokfWorld(pogema_episodes(suite, episodes, venv))
+    else:
+        world = PogemaProcess(pogema_python(venv))
     results: list[EpisodeResult] = []
     bar = tqdm(total=len(episodes), desc=desc, unit="episode", disable=not progress)
-    with PogemaProcess(python) as process:
+    with world as process:
         for agents, team in by_team.items():
             team_results = run_team(policy, process, team, seed=seed + agents)
             results.extend(team_results)
@@ -336,7 +465,8 @@ def suite_columns(result: EpisodeResult) -> dict:
         "seed": result.episode["seed"],
         **{key: result.ours[key] for key in METRICS},
         **{f"pogema_{key}": result.reported.get(key) for key in METRICS},
-        "metrics_match": metrics_match(result.ours, result.reported),
+        # Empty under simulator tokf: POGEMA reported nothing to compare with.
+        "metrics_match": metrics_match(result.ours, result.reported) if result.reported else None,
     }
 
 
@@ -426,7 +556,6 @@ def evaluate_pogema(
     ``rollouts.jsonl``, ``summary.json``, ``suite.csv`` and ``suite.md``."""
     from tokf.rollout.evaluate import EvalCase, execution_columns, method_label, write_outputs
     from tokf.rollout.policy import ExpertPolicy
-    from tokf.world.grid import atomic_write_text
 
     spec = PogemaSuite.from_config(suite)
     runner = ExpertPolicy() if loaded is None else loaded
@@ -452,7 +581,9 @@ def evaluate_pogema(
     ]
     rows = comparison_rows(method, spec, results)
     mismatched = [
-        c.case_id for c, r in zip(cases, results) if not metrics_match(r.ours, r.reported)
+        c.case_id
+        for c, r in zip(cases, results)
+        if spec.simulator == "pogema" and not metrics_match(r.ours, r.reported)
     ]
     if mismatched:
         log.warning(
@@ -467,6 +598,7 @@ def evaluate_pogema(
         {
             "policy": str(policy),
             "suite": spec.name,
+            "simulator": spec.simulator,
             "execution": execution and execution.to_dict(),
             "pogema": {
                 str(r["num_agents"]): {k: r[k] for k in METRICS}
@@ -485,7 +617,12 @@ def evaluate_pogema(
     writer.writeheader()
     writer.writerows(rows)
     atomic_write_text(out_dir / "suite.csv", table.getvalue())
-    title = f"{spec.name}: {method} inside POGEMA {POGEMA_VERSION}, beside the published rows"
+    where = (
+        f"inside POGEMA {POGEMA_VERSION}"
+        if spec.simulator == "pogema"
+        else f"in tokf's world on POGEMA {POGEMA_VERSION}'s episodes"
+    )
+    title = f"{spec.name}: {method} {where}, beside the published rows"
     atomic_write_text(out_dir / "suite.md", comparison_markdown(rows, title))
     return summary
 
