@@ -34,7 +34,8 @@ def composed(command: str, name: str) -> dict:
 
 def test_every_sweep_file_is_listed_here():
     files = {p.stem for p in SWEEPS.glob("*.yaml")} - {"train_base"}
-    assert files == set(TRAINING) | set(EVALUATION) | {"seeds_eval", "execution_select"}
+    selection = {"execution_select", "pogema_select"}
+    assert files == set(TRAINING) | set(EVALUATION) | {"seeds_eval"} | selection
 
 
 def test_execution_parameters_are_selected_on_validation_maps():
@@ -46,6 +47,19 @@ def test_execution_parameters_are_selected_on_validation_maps():
     assert job["execution"]["shield"] == "pibt" and job["execution"]["action_selection"] == "argmax"
     assert {"execution.stuck_steps", "execution.temperature"} <= set(grid)
     assert "${execution.stuck_steps}" in job["out_dir"] and "${split}" in job["out_dir"]
+
+
+def test_pogema_settings_are_selected_on_episodes_no_test_run_sees():
+    job = composed("tokf-evaluate", "pogema_select")
+    grid = job["hydra"]["sweeper"]["grid_params"]
+    suites = grid["suite"].split(",")
+    assert set(suites) == {"pogema_random", "pogema_mazes"}
+    for name in suites:  # the test episodes are each suite's own seeds
+        tested = yaml.safe_load((REPO / "conf" / "suite" / f"{name}.yaml").read_text())["seeds"]
+        assert not set(job["suite"]["seeds"]) & set(tested)
+    assert job["suite"]["simulator"] == "tokf" and "execution.stuck_steps" in grid
+    assert "${execution.stuck_steps}" in job["out_dir"] and "${suite.name}" in job["out_dir"]
+    assert job["out_dir"].startswith("outputs/eval/select_pogema/")  # where the report reads
 
 
 def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():

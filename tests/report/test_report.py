@@ -233,6 +233,25 @@ def test_pogema_suites_are_tabled_beside_the_published_rows(eval_dir, tmp_path):
     assert "### pogema_random: CSR" in text
     table = pd.read_csv(out / "pogema_random_csr.csv", index_col=0)
     assert table.index.tolist() == ["pibt (argmax, pibt)", "SCRIMP"]
+    assert pd.read_csv(out / "pogema_random_soc.csv", index_col=0).loc["SCRIMP", "8"] == 120
+
+
+def test_pogema_selection_runs_are_tabled_apart(eval_dir, tmp_path):
+    for k, csr in ((1, 0.5), (2, 0.75)):
+        folder = eval_dir / "select_pogema" / "pogema_mazes" / f"mixed-k{k}"
+        folder.mkdir(parents=True)
+        pd.DataFrame(
+            [{"method": f"mixed (unstuck {k})", "num_agents": 64, "episodes": 4, "CSR": csr,
+              "ISR": 0.9, "SoC": 2000 + k}]
+        ).to_csv(folder / "suite.csv", index=False)
+        (folder / "summary.json").write_text(json.dumps({"simulator": "tokf"}))
+    out = tmp_path / "report"
+    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    section = text.split("## Execution settings, chosen on POGEMA's seed-1 episodes")[1]
+    assert "### pogema_mazes: CSR" in section and "### pogema_mazes: SoC" in section
+    table = pd.read_csv(out / "select_pogema_mazes_csr.csv", index_col=0)
+    assert table["64"].to_dict() == {"mixed (unstuck 1)": 0.5, "mixed (unstuck 2)": 0.75}
+    assert "## POGEMA suites" not in text  # selection runs are not test runs
 
 
 def test_lever_study_is_tabled_per_planner_and_execution(eval_dir, tmp_path):

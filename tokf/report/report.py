@@ -170,37 +170,64 @@ def _simulator(summary: Path) -> str:
     return json.loads(summary.read_text()).get("simulator", "pogema")
 
 
-def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
-    """Every POGEMA suite evaluated under ``eval_dir``: CSR per team size, beside the
-    published rows of the same episodes. Runs in tokf's world (``suite.simulator=tokf``, for
-    choosing settings) are left out: the section is of runs inside POGEMA."""
+def _suite_tables(suite_dirs: list[Path], out_dir: Path, stem: str, keep) -> list[str]:
+    """A CSR table per POGEMA suite folder (a row per method, a column per team size) and,
+    beside it, the sums of costs: ours first, the published rows after."""
     tables = []
-    for suite_dir in sorted(Path(eval_dir).glob("pogema_*")):
-        frames = [
-            pd.read_csv(path)
-            for path in sorted(suite_dir.glob("*/suite.csv"))
-            if _simulator(path.with_name("summary.json")) == "pogema"
-        ]
+    for suite_dir in suite_dirs:
+        frames = [pd.read_csv(path) for path in sorted(suite_dir.glob("*/suite.csv")) if keep(path)]
         if not frames:
             continue
         rows = pd.concat(frames).drop_duplicates(subset=["method", "num_agents"])
-        table = rows.pivot(index="method", columns="num_agents", values="CSR")
         published = ["LaCAM", "SCRIMP", "DCC", "MAMBA"]
-        ours = [m for m in table.index if m not in published]
-        table = table.loc[ours + [m for m in published if m in table.index]]
-        tables.append(
-            f"### {suite_dir.name}: CSR\n\n"
-            + _write_table(table, out_dir, f"{suite_dir.name}_csr", ".3f")
-            + "\n"
-        )
+        for metric, floatfmt in (("CSR", ".3f"), ("SoC", ".0f")):
+            table = rows.pivot(index="method", columns="num_agents", values=metric)
+            ours = [m for m in table.index if m not in published]
+            table = table.loc[ours + [m for m in published if m in table.index]]
+            name = f"{stem}{suite_dir.name}_{metric.lower()}"
+            tables.append(
+                f"### {suite_dir.name}: {metric}\n\n"
+                + _write_table(table, out_dir, name, floatfmt)
+                + "\n"
+            )
+    return tables
+
+
+def _pogema_section(eval_dir: str | Path, out_dir: Path) -> str | None:
+    """Every POGEMA suite evaluated under ``eval_dir``: CSR and SoC per team size, beside the
+    published rows of the same episodes. Runs in tokf's world (``suite.simulator=tokf``, for
+    choosing settings) are left out: the section is of runs inside POGEMA."""
+    tables = _suite_tables(
+        sorted(Path(eval_dir).glob("pogema_*")),
+        out_dir,
+        "",
+        lambda path: _simulator(path.with_name("summary.json")) == "pogema",
+    )
     if not tables:
         return None
     return (
         "## POGEMA suites (inside POGEMA 1.4.0)\n\n"
         "`tokf-evaluate suite=pogema_*`: POGEMA's public episodes (`../shared/pogema`), "
-        "max_episode_steps 128, soft collisions; CSR = all agents on target at the end. "
-        "Methods are named with their execution (action selection, shield); LaCAM, SCRIMP "
-        "and DCC are the published rows of the same episodes.\n\n" + "\n".join(tables)
+        "max_episode_steps 128, soft collisions; CSR = all agents on target at the end, SoC "
+        "POGEMA's sum of costs. Methods are named with their execution (action selection, "
+        "shield); LaCAM, SCRIMP and DCC are the published rows of the same episodes.\n\n"
+        + "\n".join(tables)
+    )
+
+
+def _pogema_selection_section(eval_dir: str | Path, out_dir: Path) -> str | None:
+    """Execution settings tried on POGEMA's held-out seed-1 episodes
+    (``sweeps/pogema_select.yaml``)."""
+    root = Path(eval_dir) / "select_pogema"
+    tables = _suite_tables(sorted(root.glob("pogema_*")), out_dir, "select_", lambda _: True)
+    if not tables:
+        return None
+    return (
+        "## Execution settings, chosen on POGEMA's seed-1 episodes "
+        "(`sweeps/pogema_select.yaml`)\n\n"
+        "The suites' maps with starts and targets of seed 1 (the test runs above and the "
+        "published rows are seed 0), in tokf's world (`suite.simulator=tokf`, move for move "
+        "as inside POGEMA): CSR and SoC per team size.\n\n" + "\n".join(tables)
     )
 
 
@@ -585,6 +612,9 @@ def build_report(
     pogema = _pogema_section(eval_dir, out_dir)
     if pogema:
         sections.append(pogema)
+    pogema_selection = _pogema_selection_section(eval_dir, out_dir)
+    if pogema_selection:
+        sections.append(pogema_selection)
     sections.append(_differences(training, experiment))
     if (out_dir / "animation.gif").is_file():
         sections.append("## Animation\n\n![a rollout](animation.gif)\n")

@@ -1,0 +1,33 @@
+# Choosing the execution's loop length k (stuck_steps) of pibt_make_way_until_goal on POGEMA
+# episodes that no test run sees: the suites' maps with seed 1 (starts and targets of their
+# own; the published rows and our test runs are seed 0), run in tokf's world
+# (suite.simulator=tokf: POGEMA makes the episodes once, tokf steps them, move for move as
+# inside POGEMA).
+#   tokf-evaluate --config-dir sweeps --config-name pogema_select
+#   ... 'suite.num_agents=[48,64]'      # the team sizes where the settings differ
+#   ... 'hydra.sweeper.grid_params={suite:pogema_mazes,execution.stuck_steps:"2,3"}'
+# Each job writes outputs/eval/select_pogema/<suite>/<policy>-k<k>/; tokf-report tables them.
+defaults:
+  - evaluate
+  - override execution: pibt_make_way_until_goal
+  - override suite: pogema_mazes
+  - _self_
+  - override hydra/sweeper: list
+  - override hydra/launcher: joblib
+
+policy: tokf_sage_k3_ctg_mixed
+suite:
+  seeds: [1]
+  simulator: tokf
+out_dir: outputs/eval/select_pogema/${suite.name}/${policy}-k${execution.stuck_steps}
+threads: 1
+progress: false
+
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: outputs/hydra/pogema_select/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    grid_params:
+      suite: pogema_mazes,pogema_random
+      execution.stuck_steps: 1,2,3,4
