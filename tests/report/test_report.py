@@ -290,6 +290,8 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
         "cpu-sage-k3": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
         "cpu-tokf_sage-k1": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
         "cpu-sage-k1": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
+        # TOKF K=2: 0.75, 1.0, 0.5 -> clear of K=1 (0.33), within noise of K=3 (0.92).
+        "cpu-tokf_sage-k2": ([1, 1, 1, 0], [1, 1, 1, 1], [1, 1, 0, 0]),
     }
     for run, per_seed in runs.items():
         for seed, successes in enumerate(per_seed):
@@ -297,7 +299,8 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     write_eval(root, "seeds", "test_010", "cpu-tokf_sage-k3-seed0-paper", [1, 0, 1, 0])
 
     per_seed = results.by_seed(results.load_evaluations(root, "seeds"))
-    assert set(per_seed["method"]) == {"tokf_sage_k3", "sage_k3", "tokf_sage_k1", "sage_k1"}
+    methods = {"tokf_sage_k3", "sage_k3", "tokf_sage_k1", "sage_k1", "tokf_sage_k2"}
+    assert set(per_seed["method"]) == methods
     spread = results.over_seeds(per_seed).set_index(["method", "execution"])
     tokf = spread.loc[("tokf_sage_k3", "sampled")]
     assert tokf["seeds"] == 3 and tokf["success_rate_mean"] == pytest.approx(11 / 12)
@@ -311,6 +314,9 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     assert "- sampled: TOKF vs GraphSAGE at K=1: within seed noise (success rate +0.000" in section
     assert "- sampled: TOKF, K=3 vs K=1: higher" in section
     assert "- sampled: GraphSAGE, K=3 vs K=1: within seed noise" in section
+    assert "- sampled: TOKF, K=2 vs K=1: higher" in section
+    assert "- sampled: TOKF, K=3 vs K=2: within seed noise" in section
+    assert "GraphSAGE, K=2" not in section and "GraphSAGE, K=3 vs K=2" not in section
     assert "- paper: TOKF vs GraphSAGE" not in section  # GraphSAGE has no argmax runs
     assert (tmp_path / "report" / "seeds.csv").is_file()
     assert (tmp_path / "report" / "seeds_per_run.csv").is_file()

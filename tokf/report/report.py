@@ -334,8 +334,11 @@ def _seeds_section(eval_dir: str | Path, out_dir: Path, zoo_dir: str | Path) -> 
     lines = []
     by_key = spread.set_index(["method", "execution"])
     pairs = [(f"tokf_sage_k{k}", f"sage_k{k}", f"TOKF vs GraphSAGE at K={k}") for k in (1, 2, 3)]
-    pairs += [("sage_k3", "sage_k1", "GraphSAGE, K=3 vs K=1")]
-    pairs += [("tokf_sage_k3", "tokf_sage_k1", "TOKF, K=3 vs K=1")]
+    pairs += [
+        (f"{model}_k{more}", f"{model}_k{fewer}", f"{name}, K={more} vs K={fewer}")
+        for model, name in (("sage", "GraphSAGE"), ("tokf_sage", "TOKF"))
+        for more, fewer in ((3, 1), (2, 1), (3, 2))
+    ]
     for execution in sorted(spread["execution"].unique()):
         for first, second, claim in pairs:
             if (first, execution) in by_key.index and (second, execution) in by_key.index:
