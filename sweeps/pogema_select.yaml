@@ -7,8 +7,9 @@
 #   ... 'suite.num_agents=[48,64]'      # the team sizes where the settings differ
 #   ... 'hydra.sweeper.grid_params={suite:pogema_mazes,execution.stuck_steps:"2,3"}'
 # Each job writes outputs/eval/select_pogema/<suite>/<policy>-k<k>/; tokf-report tables them.
-# Measured 2026-12-17, mazes at 48/64 agents: CSR k=1 0.945/0.813, k=2 0.961/0.820, k=3
-# 0.938/0.852, k=4 0.953/0.813; k=2 and k=3 one episode of 256 apart: k=2 stays.
+# Measured 2026-12-17 at 48/64 agents, CSR mazes and random: k=1 0.945/0.813, 0.984/0.953;
+# k=2 0.961/0.820, 0.984/0.945; k=3 0.938/0.852, 0.984/0.961; k=4 0.953/0.813, 0.977/0.961
+# (473/475/478/474 of 512): k=3 ahead of the shipped k=2 by 3 episodes, within noise.
 defaults:
   - evaluate
   - override execution: pibt_make_way_until_goal
