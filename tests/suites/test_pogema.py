@@ -40,13 +40,13 @@ def pogema_python():
 
 
 def random_suite(maps: int, agents: list[int], **options) -> PogemaSuite:
+    options.setdefault("grid_config", SETTINGS)
     return PogemaSuite(
         name="pogema_random",
         maps_file=str(SHARED / "01-random-maps.yaml"),
         results_file=str(SHARED / "01-random-results.csv"),
         num_agents=agents,
         max_maps=maps,
-        grid_config=SETTINGS,
         published=["LaCAM", "SCRIMP"],
         **options,
     )
@@ -212,6 +212,9 @@ def test_a_corrupt_episodes_file_is_named_with_its_line(tmp_path) -> None:
 def test_an_unknown_simulator_is_an_error() -> None:
     with pytest.raises(ValueError, match=r"simulator must be one of \('pogema', 'tokf'\)"):
         random_suite(1, [8], simulator="gym")
+    finishing = {**SETTINGS, "on_target": "finish"}  # agents vanish on arrival: not our rules
+    with pytest.raises(ValueError, match="simulator tokf steps POGEMA's episodes under"):
+        random_suite(1, [8], simulator="tokf", grid_config=finishing)
 
 
 def test_tokf_evaluate_on_tokfs_world_says_so(pogema_python, tmp_path) -> None:

@@ -164,6 +164,14 @@ class PogemaSuite:
             raise ValueError(
                 f"suite {self.name}: simulator must be one of {SIMULATORS}, got {self.simulator!r}"
             )
+        # tokf's world has POGEMA's rules for these settings only (POGEMA's defaults differ).
+        rules = {"on_target": "nothing", "collision_system": "soft"}
+        changed = {k: self.grid_config.get(k) for k, v in rules.items()}
+        if self.simulator == "tokf" and changed != rules:
+            raise ValueError(
+                f"suite {self.name}: simulator tokf steps POGEMA's episodes under {rules} "
+                f"only; this suite's grid_config has {changed}"
+            )
 
     @classmethod
     def from_config(cls, config: dict) -> PogemaSuite:
