@@ -365,3 +365,14 @@ def test_dropping_finished_cases_changes_no_outcome(name, monkeypatch) -> None:
     for a, b in zip(dropped, kept):
         assert a.steps == b.steps and a.shielded_moves == b.shielded_moves
         assert all(np.array_equal(p, q) for p, q in zip(a.paths, b.paths))
+
+
+def test_method_labels_tell_sampling_temperatures_apart() -> None:
+    from tokf.rollout.evaluate import method_label
+
+    def label(**execution) -> str:
+        return method_label("tokf_sage_k3", load_policy("tokf_sage_k3", **execution))
+
+    assert label(action_selection="sample") == "tokf_sage_k3 (sample, naive)"
+    assert label(action_selection="sample", temperature=1.5) == "tokf_sage_k3 (sample T1.5, naive)"
+    assert label(temperature=1.5) == "tokf_sage_k3 (argmax, naive)"

@@ -411,7 +411,11 @@ def method_label(policy: str, runner) -> str:
     execution = getattr(runner, "execution", None)
     if execution is None:
         return name
-    parts = [execution.action_selection, execution.shield]
+    selection = execution.action_selection
+    if selection == "sample" and execution.temperature != 1.0:
+        # sampled at another temperature is another planner: keep their rows apart
+        selection = f"sample T{execution.temperature:g}"
+    parts = [selection, execution.shield]
     if execution.greedy_when_stuck:
         parts.append(f"unstuck {execution.stuck_steps} greedy")
     elif execution.stuck_steps:
