@@ -23,7 +23,7 @@ pogema: install
 
 # The main job: a fresh test set (10...60 robots on 20x20), every shipped model plus ORCA, PIBT
 # and the expert evaluated on it, the comparison table, Figs 5-6, an animation of the best
-# planner (tokf_sage_k3_ctg_mixed with its best execution, pibt_make_way_unstuck), the report.
+# planner (tokf_sage_k3_ctg_mixed with its best execution, pibt_make_way_until_goal), the report.
 BEST := tokf_sage_k3_ctg_mixed
 BEST_EXECUTION := pibt_make_way_until_goal
 demo: install
