@@ -7,5 +7,6 @@ trainer:
 callbacks:
   rollout_validation:
     num_cases: 200
-  online_expert:
+  online_expert:             # Li et al.'s schedule: 500 training cases every 4 epochs
     num_cases: 500
+    every_n_epochs: 4
