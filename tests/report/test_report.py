@@ -292,6 +292,8 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
         "cpu-sage-k1": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
         # TOKF K=2: 0.75, 1.0, 0.5 -> clear of K=1 (0.33), within noise of K=3 (0.92).
         "cpu-tokf_sage-k2": ([1, 1, 1, 0], [1, 1, 1, 1], [1, 1, 0, 0]),
+        # CNN-only: as GraphSAGE K=3, so TOKF K=3 is clear of it and GraphSAGE K=3 ties.
+        "cpu-none-k1": ([1, 0, 0, 0], [0, 1, 0, 0], [1, 1, 0, 0]),
     }
     for run, per_seed in runs.items():
         for seed, successes in enumerate(per_seed):
@@ -299,7 +301,7 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     write_eval(root, "seeds", "test_010", "cpu-tokf_sage-k3-seed0-paper", [1, 0, 1, 0])
 
     per_seed = results.by_seed(results.load_evaluations(root, "seeds"))
-    methods = {"tokf_sage_k3", "sage_k3", "tokf_sage_k1", "sage_k1", "tokf_sage_k2"}
+    methods = {"tokf_sage_k3", "sage_k3", "tokf_sage_k1", "sage_k1", "tokf_sage_k2", "cnn_only"}
     assert set(per_seed["method"]) == methods
     spread = results.over_seeds(per_seed).set_index(["method", "execution"])
     tokf = spread.loc[("tokf_sage_k3", "sampled")]
@@ -316,6 +318,8 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     assert "- sampled: GraphSAGE, K=3 vs K=1: within seed noise" in section
     assert "- sampled: TOKF, K=2 vs K=1: higher" in section
     assert "- sampled: TOKF, K=3 vs K=2: within seed noise" in section
+    assert "- sampled: TOKF (K=3) vs CNN-only: higher (success rate +0.583" in section
+    assert "- sampled: GraphSAGE (K=3) vs CNN-only: within seed noise (success rate +0.0" in section
     assert "GraphSAGE, K=2" not in section and "GraphSAGE, K=3 vs K=2" not in section
     assert "- paper: TOKF vs GraphSAGE" not in section  # GraphSAGE has no argmax runs
     assert (tmp_path / "report" / "seeds.csv").is_file()

@@ -339,6 +339,11 @@ def _seeds_section(eval_dir: str | Path, out_dir: Path, zoo_dir: str | Path) -> 
         for model, name in (("sage", "GraphSAGE"), ("tokf_sage", "TOKF"))
         for more, fewer in ((3, 1), (2, 1), (3, 2))
     ]
+    # The paper's first claim: every GNN above CNN-only (Figs 5-6), judged at K=3.
+    pairs += [
+        (f"{model}_k3", "cnn_only", f"{name} (K=3) vs CNN-only")
+        for model, name in (("tokf_sage", "TOKF"), ("sage", "GraphSAGE"), ("gso", "GNN-GSO"))
+    ]
     for execution in sorted(spread["execution"].unique()):
         for first, second, claim in pairs:
             if (first, execution) in by_key.index and (second, execution) in by_key.index:
