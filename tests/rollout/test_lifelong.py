@@ -16,6 +16,7 @@ from tokf.rollout.execution import preset_names
 from tokf.rollout.lifelong import evaluate_lifelong, lifelong_rollout
 from tokf.rollout.rollout import rollout
 from tokf.world import GridMap, Instance, check_paths, write_scen
+from tokf.world.fields import GoalFields
 from tokf.world.grid import distance_fields
 from tokf.world.lifelong import TaskStream
 from tokf.world.pibt import swap_guides
@@ -106,16 +107,18 @@ def test_a_robot_given_a_new_goal_plans_for_it(name, execution, crowd) -> None:
     tasks = TaskStream.generated(obstacles, goals, seed=2)
     [outcome, _] = lifelong_rollout(policy, obstacles, starts, tasks, 20)
     assert outcome.goals_reached.sum() > 0 and (policy.goals != goals).any()
-    fields = policy._goal_fields()
-    pad = (fields.shape[-1] - obstacles.shape[-1]) // 2
-    fresh = distance_fields(obstacles, policy.goals, pad=pad)
-    reachable = fresh >= 0
-    assert (fields[reachable] == fresh[reachable]).all()
+    fields = policy.fields.fields()
+    fresh = distance_fields(obstacles, policy.goals, pad=policy.fields.pad)
+    assert (fields == fresh).all()
     if policy.execution.swap:
-        expected = swap_guides(obstacles, policy.goals, fresh)
+        expected = swap_guides(GoalFields(obstacles, policy.goals))
+        cells = obstacles[0].size
         for guide, want in zip(policy._guides, expected):
             assert guide.goals == want.goals
-            assert (guide.distances == want.distances).all()
+            for agent in range(goals.shape[1]):
+                assert [guide.to_goal(agent, cell) for cell in range(cells)] == [
+                    want.to_goal(agent, cell) for cell in range(cells)
+                ]
 
 
 @pytest.mark.parametrize("name", ["pibt", LEARNED])

@@ -307,3 +307,16 @@ def test_cost_to_go_channel_is_the_relative_bfs_distance_over_the_window() -> No
     copied = field_of_view(obstacles[0], steps, np.broadcast_to(goals, steps.shape), 2,
                            np.repeat(distances, 2, axis=0))
     assert np.array_equal(shared, copied)
+
+
+@pytest.mark.parametrize("comm_radius", [0.0, 1.0, 2.5, 7.0])
+def test_the_spatial_hash_finds_the_dense_graph(comm_radius) -> None:
+    from tokf.world.observe import _bucket_pairs, _dense_pairs
+
+    rng = np.random.default_rng(11)
+    cells = rng.permutation(40 * 60)[: 2 * 300].reshape(2, 300)
+    positions = np.stack([cells // 60, cells % 60], axis=-1)  # distinct cells per case
+    dense = _dense_pairs(positions, comm_radius)
+    bucket = _bucket_pairs(positions, comm_radius)
+    assert all((a == b).all() for a, b in zip(dense, bucket))
+    assert comm_radius < 1 or len(dense[0]) > 0

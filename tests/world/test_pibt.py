@@ -83,6 +83,7 @@ def test_priority_clock() -> None:
 
 
 def test_swap_guides_read_any_padding_of_the_distance_fields_alike() -> None:
+    from tokf.world.fields import GoalFields
     from tokf.world.grid import distance_fields
     from tokf.world.pibt import swap_guides
 
@@ -90,9 +91,13 @@ def test_swap_guides_read_any_padding_of_the_distance_fields_alike() -> None:
     grid = GridMap.random(9, 11, 0.25, rng)
     goals = sample_instance(grid, 4, rng).goals[None]
     obstacles = grid.obstacles[None]
-    plain = swap_guides(obstacles, goals, distance_fields(obstacles, goals))[0]
-    for pad, far in ((1, 1 << 30), (5, -1)):  # PIBT's padded fields; a learned policy's
-        padded = swap_guides(obstacles, goals, distance_fields(obstacles, goals, pad, far))[0]
+    plain = swap_guides(GoalFields(obstacles, goals, pad=1))[0]
+    bfs = distance_fields(obstacles, goals)[0].reshape(4, -1)
+    for agent in range(4):
+        for cell in np.flatnonzero(bfs[agent] >= 0).tolist():
+            assert plain.to_goal(agent, cell) == bfs[agent, cell]
+    for pad in (2, 5):  # PIBT's padded fields; a learned policy's
+        padded = swap_guides(GoalFields(obstacles, goals, pad=pad))[0]
         assert padded.goals == plain.goals and padded.free == plain.free
         for agent in range(4):
             for cell in range(9 * 11):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tokf.world import GridMap
-from tokf.world.grid import distance_fields
+from tokf.world.fields import GoalFields
 from tokf.world.lifelong import TaskStream, component_labels, replay_tasks, throughput
 from tokf.world.pibt import swap_guides
 
@@ -129,10 +129,13 @@ def test_a_retargeted_swap_guide_equals_a_fresh_one() -> None:
     goals = cells[rng.choice(len(cells), 5, replace=False)][None]
     new_goals = goals.copy()
     new_goals[0, [1, 3]] = cells[rng.choice(len(cells), 2, replace=False)]
-    (guide,) = swap_guides(obstacles, goals, distance_fields(obstacles, goals, pad=1))
-    fresh = distance_fields(obstacles, new_goals, pad=2)  # any padding
-    guide.retarget(np.array([1, 3]), new_goals[0, [1, 3]], fresh[0, [1, 3]])
-    (expected,) = swap_guides(obstacles, new_goals, distance_fields(obstacles, new_goals))
+    fields = GoalFields(obstacles, goals, pad=1)
+    (guide,) = swap_guides(fields)
+    changed = np.zeros((1, 5), dtype=bool)
+    changed[0, [1, 3]] = True
+    fields.retarget(new_goals, changed)
+    guide.refresh(0)
+    (expected,) = swap_guides(GoalFields(obstacles, new_goals, pad=2))  # any padding
     assert guide.goals == expected.goals
     assert all(
         guide.to_goal(agent, cell) == expected.to_goal(agent, cell)

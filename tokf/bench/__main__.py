@@ -9,7 +9,18 @@ import importlib
 import logging
 import sys
 
-SUITES = ("world", "expert", "lacam", "data", "train", "rollout", "scale", "onboard", "lifelong")
+SUITES = (
+    "world",
+    "expert",
+    "lacam",
+    "data",
+    "train",
+    "rollout",
+    "scale",
+    "onboard",
+    "lifelong",
+    "lifelong_scale",
+)
 
 
 def main() -> None:

@@ -30,7 +30,7 @@ def measure(policy_name: str, num_agents: int, side: int, steps: int) -> dict:
     """One setting in this process (call in a fresh one: :func:`main` does)."""
     from tokf.rollout.evaluate import resident_memory_mb
     from tokf.rollout.policy import LearnedPolicy, load_policy
-    from tokf.world import GridMap, Simulator, communication_graph, field_of_view, sample_instance
+    from tokf.world import GridMap, Simulator, sample_instance
 
     rng = np.random.default_rng(side * 10_000 + num_agents)
     grid = GridMap.random(side, side, 0.1, rng)
@@ -48,23 +48,7 @@ def measure(policy_name: str, num_agents: int, side: int, steps: int) -> dict:
         positions = simulator.positions
         decided = 0.0
         if learned:  # the decision's pieces, timed one by one (act recomputes them)
-            clock = time.perf_counter()
-            observation = field_of_view(
-                obstacles, positions, goals, policy.obs_radius, policy._distances
-            )
-            times["observation"].append(time.perf_counter() - clock)
-            clock = time.perf_counter()
-            graph = communication_graph(positions, goals, policy.comm_radius)
-            times["graph"].append(time.perf_counter() - clock)
-            clock = time.perf_counter()
-            with torch.inference_mode():
-                policy.model.forward_tensors(
-                    torch.from_numpy(observation.reshape(num_agents, *observation.shape[2:])),
-                    torch.from_numpy(graph.edge_index),
-                    torch.from_numpy(graph.towards),
-                )
-            times["forward"].append(time.perf_counter() - clock)
-            decided = sum(times[part][-1] for part in ("observation", "graph", "forward"))
+            decided = time_decision(policy, positions, times)
         clock = time.perf_counter()
         actions = policy.act(positions)
         act = time.perf_counter() - clock
@@ -84,6 +68,30 @@ def measure(policy_name: str, num_agents: int, side: int, steps: int) -> dict:
         "agent_steps_per_s": num_agents / medians["step"],
         "peak_mb": resident_memory_mb(peak=True) - before,
     }
+
+
+def time_decision(policy, positions: np.ndarray, times: dict[str, list[float]]) -> float:
+    """A learned policy's decision at ``positions`` piece by piece (observation, communication
+    graph, forward pass), each piece's seconds appended to ``times``; returns their sum."""
+    from tokf.world import communication_graph, field_of_view
+
+    clock = time.perf_counter()
+    observation = field_of_view(
+        policy.obstacles, positions, policy.goals, policy.obs_radius, policy._cost_to_go_fields()
+    )
+    times["observation"].append(time.perf_counter() - clock)
+    clock = time.perf_counter()
+    graph = communication_graph(positions, policy.goals, policy.comm_radius)
+    times["graph"].append(time.perf_counter() - clock)
+    clock = time.perf_counter()
+    with torch.inference_mode():
+        policy.inference_model.forward_tensors(
+            torch.from_numpy(observation.reshape(-1, *observation.shape[2:])),
+            torch.from_numpy(graph.edge_index),
+            torch.from_numpy(graph.towards),
+        )
+    times["forward"].append(time.perf_counter() - clock)
+    return sum(times[part][-1] for part in ("observation", "graph", "forward"))
 
 
 def main(argv: list[str]) -> None:

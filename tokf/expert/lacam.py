@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tokf.expert.solution import Solution, SolverError, SolverTimeout
-from tokf.world.grid import ACTIONS, FAR, distance_fields
+from tokf.world.fields import GoalFields
+from tokf.world.grid import ACTIONS, FAR
 from tokf.world.instance import Instance
 from tokf.world.pibt import pibt_case, swap_guides
 
@@ -66,7 +67,8 @@ class LaCAM:
         self.num_agents = instance.num_agents
         self.rng = np.random.default_rng(seed)
         # One padded BFS field per agent: the five moves of any cell are plain lookups.
-        self.distance = distance_fields(obstacles[None], instance.goals[None], pad=1, far=FAR)[0]
+        fields = GoalFields(obstacles[None], instance.goals[None], pad=1)
+        self.distance = fields.fields(far=FAR)[0]
         starts = np.asarray(instance.starts, dtype=np.int64)
         goals = np.asarray(instance.goals, dtype=np.int64)
         agents = np.arange(self.num_agents)
@@ -79,7 +81,7 @@ class LaCAM:
         self.goals = goals[:, 0] * self.width + goals[:, 1]
         self.swap = None
         if swap:  # PIBT with swap as the configuration generator (LaCAM2's)
-            (self.swap,) = swap_guides(obstacles[None], goals[None], self.distance[None])
+            (self.swap,) = swap_guides(fields)
         self.expanded = 0  # high-level nodes created
         self.generated = 0  # configuration generator calls
 
@@ -210,9 +212,7 @@ def solve_lacam(
     on_goal = plan == search.goals
     # Each agent's cost: the step after which it stays on its goal (trailing waits trimmed).
     off_goal = ~on_goal
-    last_off = np.where(
-        off_goal.any(0), len(plan) - 1 - np.argmax(off_goal[::-1], axis=0), -1
-    )
+    last_off = np.where(off_goal.any(0), len(plan) - 1 - np.argmax(off_goal[::-1], axis=0), -1)
     costs = last_off + 1
     paths = [
         np.stack([plan[: cost + 1, agent] // width, plan[: cost + 1, agent] % width], axis=1)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 
 import torch
 from torch import Tensor, nn
+from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 LI_CHANNELS = (3, 32, 32, 64, 64, 128)
 
@@ -76,6 +78,20 @@ class LiCNN(nn.Module):
         self.features.to(memory_format=torch.channels_last)
         self.channels_last = True
         return self
+
+    def for_inference(self) -> LiCNN:
+        """A copy for deciding, not training: every BatchNorm folded into its convolution (its
+        running statistics), channels-last layout; 4-5x faster on CPU, outputs equal to float
+        rounding (about 1e-5)."""
+        fused = copy.deepcopy(self).eval()
+        kept: list[nn.Module] = []
+        for layer in fused.features:
+            if isinstance(layer, nn.BatchNorm2d) and kept and isinstance(kept[-1], nn.Conv2d):
+                kept[-1] = fuse_conv_bn_eval(kept[-1], layer)
+            else:
+                kept.append(layer)
+        fused.features = nn.Sequential(*kept)
+        return fused.use_channels_last()
 
     def forward(self, observation: Tensor) -> Tensor:
         leading = observation.shape[:-3]

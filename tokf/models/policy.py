@@ -26,6 +26,13 @@ class Policy(nn.Module):
         super().__init__()
         self.encoder, self.graph, self.head = encoder, graph, head
 
+    def for_inference(self) -> Policy:
+        """A copy for deciding, not training (eval mode; the encoder's
+        :meth:`LiCNN.for_inference` where it has one): the same logits to float rounding."""
+        encoder = self.encoder
+        encoder = encoder.for_inference() if hasattr(encoder, "for_inference") else encoder
+        return Policy(encoder, self.graph, self.head).eval()
+
     def forward(self, data) -> Tensor:
         """Logits ``M x 5`` for a PyG ``Data``/``Batch`` with ``x``, ``edge_index``, ``towards``.
 

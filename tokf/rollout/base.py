@@ -11,7 +11,6 @@ import hashlib
 
 import numpy as np
 
-from tokf.world.grid import distance_fields
 from tokf.world.step import _batched
 
 
@@ -67,24 +66,6 @@ class BatchAxisPolicy:
         """New goals (``B x N x 2``) for the robots ``changed`` (``B x N``) at ``positions``:
         set ``self.goals`` and plan for them from now on."""
         raise ValueError(f"{type(self).__name__} does not take new goals (lifelong use)")
-
-
-def refresh_fields(
-    fields: np.ndarray,
-    obstacles: np.ndarray,
-    goals: np.ndarray,
-    changed: np.ndarray,
-    far: int = -1,
-) -> None:
-    """Recompute, in place, the distance fields of the robots ``changed`` (``B x N``) to their
-    ``goals``: ``fields`` as :func:`tokf.world.grid.distance_fields` gave them (``B x N x (H +
-    2 pad) x (W + 2 pad)``, blocked cells ``far``); one BFS per changed robot, none for the
-    others."""
-    case, robot = np.nonzero(changed)
-    pad = (fields.shape[-1] - obstacles.shape[-1]) // 2
-    fields[case, robot] = distance_fields(
-        obstacles[case], goals[case, robot][:, None], pad=pad, far=far
-    )[:, 0]
 
 
 def case_key(obstacles: np.ndarray, goals: np.ndarray) -> list[int]:

@@ -44,8 +44,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from tokf.rollout.base import BatchAxisPolicy, case_rngs, refresh_fields
-from tokf.world.grid import ACTIONS, IDLE, distance_fields, valid_targets
+from tokf.rollout.base import BatchAxisPolicy, case_rngs
+from tokf.world.fields import GoalFields
+from tokf.world.grid import ACTIONS, IDLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
@@ -201,31 +202,38 @@ def preset(name: str) -> dict:
 class ScoredPolicy(BatchAxisPolicy):
     """A policy that scores each agent's five actions; :class:`Execution` turns scores into moves.
 
-    Subclasses implement ``_prepare(obstacles, goals)`` and ``_scores(positions) -> B x N x 5``
-    (higher is better; any real numbers, logits for a learned policy). One that holds each
-    robot's distance field to its goal says so in ``_held_fields`` (the execution then reads
-    those) and brings the changed robots' up to date in ``_retarget_fields`` (lifelong use).
+    Subclasses implement ``_scores(positions) -> B x N x 5`` (higher is better; any real
+    numbers, logits for a learned policy) and, where they compute something once per episode,
+    ``_prepare(obstacles, goals)``. One that reads its robots' distances to their goals says so
+    in ``_field_pad``: ``self.fields`` (:class:`tokf.world.fields.GoalFields`) then holds them,
+    for it and for the execution alike, and follows the robots' goals (lifelong use).
     """
 
     execution: Execution = Execution()
+    fields: GoalFields | None = None
 
     def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        raise NotImplementedError
+        """What the subclass computes once per episode (nothing by default)."""
 
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def _held_fields(self) -> np.ndarray | None:
-        """The distance fields the subclass holds (``B x N x (H + 2 pad) x (W + 2 pad)``, as
-        :func:`tokf.world.grid.distance_fields` gives them, any ``pad``), or None: the
-        execution then makes its own where it needs them."""
+    def _field_pad(self) -> int | None:
+        """The border the subclass reads its robots' distance fields with (``self.fields``,
+        one :class:`tokf.world.fields.GoalFields` for the subclass and the execution), or
+        None where it reads none."""
         return None
-
-    def _retarget_fields(self, changed: np.ndarray) -> None:
-        """Bring the held fields of the ``changed`` robots (``B x N``) to ``self.goals``."""
 
     def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         self.obstacles, self.goals = obstacles, goals
+        # One store of distance fields for every reader (the subclass's scores, swap's guides,
+        # the greedy ranking of looping robots): made once an episode, renewed for new goals.
+        needed = self.execution.swap or self.execution.greedy_when_stuck
+        pad = self._field_pad()
+        if pad is not None or needed:
+            self.fields = GoalFields(obstacles, goals, pad=max(pad or 0, 1))
+        else:
+            self.fields = None
         self._prepare(obstacles, goals)
         self._rngs = case_rngs(self.execution.seed, obstacles, goals)
         self._looping = np.zeros(goals.shape[:2], dtype=np.int64)  # steps going in circles
@@ -235,18 +243,7 @@ class ScoredPolicy(BatchAxisPolicy):
         if self.execution.shield == "pibt":
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
-        # Swap's guides and the greedy ranking of looping robots read each robot's distance to
-        # its goal: made once an episode (and for each new goal), from the fields the policy
-        # holds where it holds them.
-        needed = self.execution.swap or self.execution.greedy_when_stuck
-        held = self._held_fields() if needed else None
-        self._own_fields = distance_fields(obstacles, goals) if needed and held is None else None
-        fields = self._goal_fields()
-        self._guides = swap_guides(obstacles, goals, fields) if self.execution.swap else None
-
-    def _goal_fields(self) -> np.ndarray | None:
-        """The distance fields swap and the greedy ranking read: the held ones or our own."""
-        return self._own_fields if self._own_fields is not None else self._held_fields()
+        self._guides = swap_guides(self.fields) if self.execution.swap else None
 
     def _retarget(self, positions: np.ndarray, goals: np.ndarray, changed: np.ndarray) -> None:
         if self.execution.shield == "pibt":
@@ -255,18 +252,15 @@ class ScoredPolicy(BatchAxisPolicy):
             arrived = changed & (positions == self.goals).all(-1)
             self._arrived = arrived if self._arrived is None else self._arrived | arrived
         self.goals = goals
-        self._retarget_fields(changed)
-        if self._own_fields is not None:
-            refresh_fields(self._own_fields, self.obstacles, goals, changed)
+        if self.fields is not None:
+            self.fields.retarget(goals, changed)
         self._looping[changed] = 0
         self._was_stuck[changed] = False
         if self._recent is not None:
             self._recent[changed] = -1  # no cell yet
         if self._guides is not None:
-            fields = self._goal_fields()
             for case in np.flatnonzero(changed.any(1)).tolist():
-                robots = np.flatnonzero(changed[case])
-                self._guides[case].retarget(robots, goals[case, robots], fields[case, robots])
+                self._guides[case].refresh(case)
 
     def _stuck(self, positions: np.ndarray) -> np.ndarray:
         """``B x N``: off its goal and going in circles for ``stuck_steps`` steps (every cell it
@@ -288,15 +282,8 @@ class ScoredPolicy(BatchAxisPolicy):
     def _greedy_scores(self, positions: np.ndarray, ties: np.ndarray) -> np.ndarray:
         """``B x N x 5``: minus each move's BFS distance to the robot's goal (``ties`` in [0, 1)
         break equal ones), ``-inf`` for moves into obstacles or off the map."""
-        fields = self._goal_fields()
-        pad = (fields.shape[-1] - self.obstacles.shape[2]) // 2
-        target = positions[..., None, :] + ACTIONS + pad
-        rows = np.clip(target[..., 0], 0, fields.shape[-2] - 1)
-        cols = np.clip(target[..., 1], 0, fields.shape[-1] - 1)
-        batch, num_agents = positions.shape[:2]
-        case = np.arange(batch)[:, None, None]
-        agent = np.arange(num_agents)[None, :, None]
-        distance = fields[case, agent, rows, cols]
+        target = positions[..., None, :] + ACTIONS  # at most one cell off the map: pad >= 1
+        distance = self.fields.at(target[..., 0], target[..., 1])
         reachable = valid_targets(self.obstacles, positions) & (distance >= 0)
         return np.where(reachable, -(distance + 0.5 * ties), -np.inf)
 
@@ -309,10 +296,12 @@ class ScoredPolicy(BatchAxisPolicy):
         self._arrived = None if self._arrived is None else self._arrived[cases]
         if self.execution.shield == "pibt":
             self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
+        if self.fields is not None:
+            self.fields.keep(cases)
         if self._guides is not None:
             self._guides = [self._guides[case] for case in cases.tolist()]
-        if self._own_fields is not None:
-            self._own_fields = self._own_fields[cases]
+            for index, guide in enumerate(self._guides):
+                guide.refresh(index)
         self._keep(cases)
         return True
 

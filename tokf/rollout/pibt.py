@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tokf.rollout.base import refresh_fields
 from tokf.rollout.execution import Execution, ScoredPolicy
-from tokf.world.grid import ACTIONS, FAR, padded_distance_fields
+from tokf.world.grid import ACTIONS, FAR
 
 
 class PibtPolicy(ScoredPolicy):
@@ -22,23 +21,12 @@ class PibtPolicy(ScoredPolicy):
         self.execution = execution or Execution(shield="pibt")
         self.name = name
 
-    def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        self._padded = padded_distance_fields(obstacles, goals, FAR)
-
-    def _keep(self, cases: np.ndarray) -> None:
-        self._padded = self._padded[cases]
-
-    def _held_fields(self) -> np.ndarray:
-        return self._padded
-
-    def _retarget_fields(self, changed: np.ndarray) -> None:
-        refresh_fields(self._padded, self.obstacles, self.goals, changed, far=FAR)
+    def _field_pad(self) -> int:
+        return 1  # the five moves of any cell
 
     def _scores(self, positions: np.ndarray) -> np.ndarray:
-        batch, num_agents = positions.shape[:2]
-        target = positions[..., None, :] + ACTIONS + 1  # B x N x 5 x 2, in padded coordinates
-        case = np.arange(batch)[:, None, None]
-        agent = np.arange(num_agents)[None, :, None]
-        distance = self._padded[case, agent, target[..., 0], target[..., 1]]
+        num_agents = positions.shape[1]
+        target = positions[..., None, :] + ACTIONS  # B x N x 5 x 2
+        distance = self.fields.at(target[..., 0], target[..., 1], far=FAR)
         ties = np.stack([rng.random((num_agents, len(ACTIONS))) for rng in self._rngs])
         return -(distance + 0.5 * ties)

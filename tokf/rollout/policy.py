@@ -17,10 +17,11 @@ import numpy as np
 import torch
 
 from tokf.io import atomic_path
-from tokf.rollout.base import BatchAxisPolicy, refresh_fields
+from tokf.rollout.base import BatchAxisPolicy
 from tokf.rollout.execution import Execution, ScoredPolicy
 from tokf.world import IDLE, GridMap, Instance, communication_graph, field_of_view
-from tokf.world.grid import actions_between, distance_fields
+from tokf.world.fields import GoalFields
+from tokf.world.grid import actions_between
 
 if TYPE_CHECKING:
     from tokf.rollout.orca import OrcaPolicy
@@ -50,6 +51,11 @@ class LearnedPolicy(ScoredPolicy):
         cost_to_go: bool = False,
     ) -> None:
         self.model = model.to(device).eval()
+        # What decides: the same network made for inference (BatchNorm folded into the convs,
+        # channels-last: 4-5x faster on CPU, logits equal to ~1e-5); ``model`` stays as
+        # trained, for export and inspection.
+        for_inference = getattr(self.model, "for_inference", None)
+        self.inference_model = for_inference() if for_inference else self.model
         self.execution = execution or Execution()
         self.cost_to_go = cost_to_go
         self.obs_radius = obs_radius
@@ -57,33 +63,21 @@ class LearnedPolicy(ScoredPolicy):
         self.device = torch.device(device)
         self.name = name
 
-    def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
-        # The observation is built from the map, goals and positions at every step; the
-        # cost-to-go channel reads each agent's distance field, computed (and padded for the
-        # window) once here.
-        self._distances = (
-            distance_fields(obstacles, goals, pad=self.obs_radius) if self.cost_to_go else None
-        )
+    def _field_pad(self) -> int | None:
+        # The cost-to-go channel reads each robot's distance field over its window.
+        return self.obs_radius if self.cost_to_go else None
 
-    def _keep(self, cases: np.ndarray) -> None:
-        if self._distances is not None:
-            self._distances = self._distances[cases]
-
-    def _held_fields(self) -> np.ndarray | None:
-        return self._distances  # None without the cost-to-go channel
-
-    def _retarget_fields(self, changed: np.ndarray) -> None:
-        if self._distances is not None:
-            refresh_fields(self._distances, self.obstacles, self.goals, changed)
+    def _cost_to_go_fields(self) -> GoalFields | None:
+        return self.fields if self.cost_to_go else None
 
     @torch.inference_mode()
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         batch, num_agents = positions.shape[:2]
         observations = field_of_view(
-            self.obstacles, positions, self.goals, self.obs_radius, self._distances
+            self.obstacles, positions, self.goals, self.obs_radius, self._cost_to_go_fields()
         )
         graph = communication_graph(positions, self.goals, self.comm_radius)
-        logits = self.model.forward_tensors(
+        logits = self.inference_model.forward_tensors(
             torch.from_numpy(observations.reshape(batch * num_agents, *observations.shape[2:])).to(
                 self.device
             ),

@@ -10,7 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tokf.world.fields import GoalFields
 from tokf.world.step import _batched
+
+DENSE_MAX_AGENTS = 1024  # per case; beyond it the graph comes from a spatial hash (faster there)
 
 OBSTACLE_CHANNEL, GOAL_CHANNEL, AGENT_CHANNEL, COST_TO_GO_CHANNEL = 0, 1, 2, 3
 # The cost-to-go channel holds clip(d(cell) - d(own cell), -C, C) + C as uint8 (C below); a
@@ -24,7 +27,7 @@ def field_of_view(
     positions: np.ndarray,
     goals: np.ndarray,
     obs_radius: int = 5,
-    distances: np.ndarray | None = None,
+    distances: np.ndarray | GoalFields | None = None,
 ) -> np.ndarray:
     """The ``B x N x 3 x fov x fov`` uint8 observation, ``fov = 2 * obs_radius + 1``.
 
@@ -35,8 +38,9 @@ def field_of_view(
     With ``distances`` (each agent's BFS distance field to its own goal, ``B x N x H x W`` or
     ``1 x N x H x W`` shared by the batch, ``-1`` where unreachable: :func:`distance_fields`;
     or already padded by ``obs_radius``, ``distance_fields(..., pad=obs_radius)``, told apart
-    by their shape), a fourth channel: the cost-to-go over the window relative to the agent's
-    cell (:data:`COST_TO_GO_CLIP`). Using it means each robot knows the static map.
+    by their shape; or a rollout's :class:`tokf.world.fields.GoalFields`), a fourth channel:
+    the cost-to-go over the window relative to the agent's cell (:data:`COST_TO_GO_CLIP`).
+    Using it means each robot knows the static map.
     """
     positions = np.asarray(positions, dtype=np.int64)
     goals = np.asarray(goals, dtype=np.int64)
@@ -72,24 +76,40 @@ def field_of_view(
     observation[case_index, agent_index, GOAL_CHANNEL, goal_cell[..., 0], goal_cell[..., 1]] = 1
     if distances is None:
         return observation
-    padded = np.shape(distances)[-2:] == (height + 2 * radius, width + 2 * radius)
-    cost_to_go = cost_to_go_window(distances, positions, radius, padded)
+    if isinstance(distances, GoalFields):
+        cost_to_go = cost_to_go_window(distances, positions, radius)
+    else:
+        padded = np.shape(distances)[-2:] == (height + 2 * radius, width + 2 * radius)
+        cost_to_go = cost_to_go_window(distances, positions, radius, padded)
     return np.concatenate([observation, cost_to_go[:, :, None]], axis=2)
 
 
 def cost_to_go_window(
-    distances: np.ndarray, positions: np.ndarray, radius: int, padded: bool = False
+    distances: np.ndarray | GoalFields,
+    positions: np.ndarray,
+    radius: int,
+    padded: bool = False,
 ) -> np.ndarray:
     """``B x N x fov x fov`` uint8: each agent's distance-to-goal over its window, relative to
     its own cell, clipped to ``[-C, C]`` and shifted by ``C``; ``2C`` where blocked.
 
     ``distances`` as :func:`tokf.world.grid.distance_fields` gives them, ``H x W`` per field,
     or with ``padded``, already padded by ``radius`` (``distance_fields(..., pad=radius)``),
-    which a rollout computes once instead of padding every field at every step.
+    which a rollout computes once instead of padding every field at every step; or the
+    robots' :class:`tokf.world.fields.GoalFields` (padded by at least ``radius``).
     """
-    batch, num_agents = positions.shape[:2]
-    distances = np.asarray(distances)
     clip = COST_TO_GO_CLIP
+    if isinstance(distances, GoalFields):
+        window = distances.windows(positions, radius)
+    else:
+        window = _windows(np.asarray(distances), positions, radius, padded)
+    own = window[..., radius, radius][..., None, None]
+    relative = np.clip(window - own, -clip, clip) + clip
+    return np.where(window < 0, 2 * clip, relative).astype(np.uint8)
+
+
+def _windows(distances: np.ndarray, positions: np.ndarray, radius: int, padded: bool) -> np.ndarray:
+    batch, num_agents = positions.shape[:2]
     fov = 2 * radius + 1
     if not padded:
         distances = np.pad(
@@ -97,10 +117,7 @@ def cost_to_go_window(
         )
     windows = np.lib.stride_tricks.sliding_window_view(distances, (fov, fov), axis=(2, 3))
     case = np.arange(batch)[:, None] if distances.shape[0] > 1 else np.zeros((batch, 1), int)
-    window = windows[case, np.arange(num_agents)[None], positions[..., 0], positions[..., 1]]
-    own = window[..., radius, radius][..., None, None]
-    relative = np.clip(window - own, -clip, clip) + clip
-    return np.where(window < 0, 2 * clip, relative).astype(np.uint8)
+    return windows[case, np.arange(num_agents)[None], positions[..., 0], positions[..., 1]]
 
 
 @dataclass
@@ -129,9 +146,26 @@ def communication_graph(
     if positions.ndim == 2:
         positions, goals = positions[None], goals[None]
     batch, num_agents = positions.shape[:2]
-    # Dense B x N x N squared distances, one coordinate at a time and in the narrowest integer
-    # type that holds them: for the sizes we simulate (N up to a few hundred per case) this is
-    # a few MB and far faster than any spatial index in Python.
+    if num_agents <= DENSE_MAX_AGENTS:
+        target_node, source_node = _dense_pairs(positions, comm_radius)
+    else:
+        target_node, source_node = _bucket_pairs(positions, comm_radius)
+    flat_positions = positions.reshape(-1, 2)
+    edge_displacement = flat_positions[source_node] - flat_positions[target_node]
+    to_goal = (goals - positions).reshape(-1, 2)
+    towards = (
+        edge_displacement[:, 0] * to_goal[target_node, 0]
+        + edge_displacement[:, 1] * to_goal[target_node, 1]
+    ) >= 0
+    edge_index = np.stack([source_node, target_node])
+    return CommunicationGraph(edge_index, edge_displacement, towards, batch * num_agents)
+
+
+def _dense_pairs(positions: np.ndarray, comm_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(target, source) nodes of every edge, sorted by target then source: dense ``B x N x N``
+    squared distances, one coordinate at a time in the narrowest integer type that holds them;
+    for teams up to a few thousand far faster than any spatial index in Python."""
+    num_agents = positions.shape[1]
     extent = int(np.abs(positions).max(initial=0))
     small = np.int16 if extent < 90 else np.int32 if extent < 23_000 else np.int64
     rows = positions[..., 0].astype(small)
@@ -148,13 +182,39 @@ def communication_graph(
     flat = np.flatnonzero(adjacent)
     target_node = flat // num_agents
     source_node = target_node - target_node % num_agents + flat % num_agents
-    edge_displacement = np.stack(
-        [d_rows.reshape(-1)[flat], d_cols.reshape(-1)[flat]], axis=-1
-    ).astype(np.int64)
-    to_goal = (goals - positions).reshape(-1, 2)
-    towards = (
-        edge_displacement[:, 0] * to_goal[target_node, 0]
-        + edge_displacement[:, 1] * to_goal[target_node, 1]
-    ) >= 0
-    edge_index = np.stack([source_node, target_node])
-    return CommunicationGraph(edge_index, edge_displacement, towards, batch * num_agents)
+    return target_node, source_node
+
+
+def _bucket_pairs(positions: np.ndarray, comm_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_dense_pairs`'s edges from a spatial hash: robots bucketed into squares of side
+    ``ceil(comm_radius)``, each paired with the robots of its own and the eight adjacent
+    buckets only; work and memory linear in robots (thousands to tens of thousands)."""
+    batch, num_agents = positions.shape[:2]
+    side = max(int(np.ceil(comm_radius)), 1)
+    limit = int(np.floor(comm_radius**2)) if comm_radius >= 0 else -1
+    flat = positions.reshape(-1, 2)
+    bucket_rows = flat[:, 0] // side + 1  # >= 0 with a margin row of buckets on each side
+    bucket_cols = flat[:, 1] // side + 1
+    span_rows, span_cols = int(bucket_rows.max()) + 2, int(bucket_cols.max()) + 2
+    case = np.arange(batch * num_agents) // num_agents
+    key = (case * span_rows + bucket_rows) * span_cols + bucket_cols
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    targets, sources = [], []
+    for d_row in (-1, 0, 1):
+        for d_col in (-1, 0, 1):
+            wanted = key + d_row * span_cols + d_col
+            first = np.searchsorted(sorted_key, wanted, side="left")
+            count = np.searchsorted(sorted_key, wanted, side="right") - first
+            target = np.repeat(np.arange(len(key)), count)
+            # The k-th member of the bucket: first + k, k counted within each target's run.
+            within = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+            source = order[np.repeat(first, count) + within]
+            offset = flat[source] - flat[target]
+            near = (offset * offset).sum(-1) <= limit
+            near &= source != target
+            targets.append(target[near])
+            sources.append(source[near])
+    target, source = np.concatenate(targets), np.concatenate(sources)
+    edges = np.lexsort((source, target))
+    return target[edges], source[edges]

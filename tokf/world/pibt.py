@@ -56,7 +56,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tokf.world.grid import ACTIONS, FAR, IDLE, _neighbours, valid_targets
+from tokf.world.fields import GoalFields
+from tokf.world.grid import ACTIONS, IDLE, _neighbours, valid_targets
 
 
 def initial_priorities(num_agents: int, rngs: list[np.random.Generator]) -> np.ndarray:
@@ -88,7 +89,7 @@ def pibt_moves(
     obstacles or off the map are skipped wherever they stand); ``priorities`` ``B x N``.
     ``goals`` (``B x N x 2``) is needed by ``give_way`` (pushed agents give way, see
     :func:`pibt_case`). Swap is on when ``guides`` (one :class:`SwapGuide` per case, from
-    :func:`swap_guides`, made once per episode and retargeted on new goals) is given;
+    :func:`swap_guides`, made once per episode and refreshed on new goals) is given;
     ``make_way`` (with swap: it reads the guides' distances): pushed agents step out of their
     pusher's way (module docstring).
     """
@@ -127,67 +128,47 @@ def pibt_moves(
     return actions
 
 
-def swap_guides(
-    obstacles: np.ndarray, goals: np.ndarray, distances: np.ndarray
-) -> list[SwapGuide]:
-    """One :class:`SwapGuide` per case: ``obstacles`` ``B x H x W``, ``goals`` ``B x N x 2``
-    and the distance fields the caller already has, as :func:`tokf.world.grid.distance_fields`
-    gives them (``B x N x (H + 2 pad) x (W + 2 pad)``, any ``pad``; blocked or unreachable
-    cells may read ``-1`` or a large number): no second BFS."""
-    obstacles = np.asarray(obstacles, dtype=bool)
-    goals = np.asarray(goals, dtype=np.int64)
-    width = obstacles.shape[2]
-    inner = _inner_distances(distances, obstacles.shape[1:])
-    goal_cells = (goals[..., 0] * width + goals[..., 1]).tolist()
-    return [
-        SwapGuide(
-            free=(~obstacles[case]).ravel().tolist(),
-            width=width,
-            goals=goal_cells[case],
-            distances=inner[case].ravel(),
-        )
-        for case in range(len(obstacles))
-    ]
-
-
-def _inner_distances(distances: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """``... x N x H*W``: fields of any padding cropped to the map, ``FAR`` where blocked."""
-    height, width = shape
-    pad = (distances.shape[-1] - width) // 2
-    inner = distances[..., pad : pad + height, pad : pad + width]
-    return np.where(inner < 0, FAR, inner).reshape(*inner.shape[:-2], height * width)
+def swap_guides(fields: GoalFields) -> list[SwapGuide]:
+    """One :class:`SwapGuide` per case of ``fields`` (the robots' distance fields the caller
+    already holds: no second BFS)."""
+    free = (~fields.obstacles).reshape(len(fields.obstacles), -1).tolist()
+    return [SwapGuide(free[case], fields, case) for case in range(len(free))]
 
 
 @dataclass(eq=False)
 class SwapGuide:
-    """What the swap rule of one case reads: the map's free cells (flat, row-major, ``width``
-    wide), each agent's goal cell and its distance to it, ``distances[agent * cells + cell]``
-    (flat; any large number where blocked). :meth:`retarget` gives agents new goals
-    (lifelong use)."""
+    """What the swap rule of one case reads: the map's free cells (flat, row-major), each
+    agent's goal cell and its distance to it, from the case's :class:`GoalFields`. Call
+    :meth:`refresh` after the fields change (new goals, cases dropped)."""
 
     free: list[bool]
-    width: int
-    goals: list[int]
-    distances: np.ndarray
+    fields: GoalFields
+    case: int
     _neighbours: dict[int, list[int]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        # ndarray.item on the flat table: the rule's lookups are scalar, and this is the
-        # fastest scalar read NumPy has; it sees the writes of retarget.
-        self._distance = self.distances.item
+        height, width = self.fields.obstacles.shape[1:]
+        pad = self.fields.pad
+        self.width = width
+        rows, cols = np.divmod(np.arange(height * width), width)
+        # A map cell's flat index in a padded field: the rule reads map cells only.
+        self._padded = ((rows + pad) * (width + 2 * pad) + cols + pad).tolist()
+        self.refresh(self.case)
 
-    def retarget(self, agents: np.ndarray, goals: np.ndarray, fields: np.ndarray) -> None:
-        """New goals (``K x 2``) for ``agents`` (``K``), with their distance fields (``K x (H +
-        2 pad) x (W + 2 pad)``, as :func:`tokf.world.grid.distance_fields` gives them)."""
-        cells = len(self.free)
-        inner = _inner_distances(fields, (cells // self.width, self.width))
-        table = self.distances.reshape(-1, cells)
-        for agent, goal, row in zip(np.asarray(agents).tolist(), np.asarray(goals), inner):
-            self.goals[agent] = int(goal[0]) * self.width + int(goal[1])
-            table[agent] = row
+    def refresh(self, case: int) -> None:
+        """Read the fields again, as case ``case`` of the store (its index after a ``keep``)."""
+        self.case = case
+        table = self.fields.table
+        cells = table.shape[1] * table.shape[2]
+        # ndarray.item on the flat table: the rule's lookups are scalar, and this is the
+        # fastest scalar read NumPy has.
+        self._distance = table.reshape(-1).item
+        self._base = (self.fields.slot[case] * cells).tolist()
+        goals = self.fields.goals[case]
+        self.goals = (goals[:, 0] * self.width + goals[:, 1]).tolist()
 
     def to_goal(self, agent: int, cell: int) -> int:
-        return self._distance(agent * len(self.free) + cell)
+        return self._distance(self._base[agent] + self._padded[cell])
 
     def neighbours(self, cell: int) -> list[int]:
         """The free cells next to ``cell`` (memoized: the map does not change)."""
