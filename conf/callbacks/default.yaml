@@ -20,6 +20,7 @@ rollout_validation:
   _target_: tokf.training.callbacks.RolloutValidation
   num_cases: 100
   seed: ${seed}
+  # recipe=lifelong adds lifelong_steps (validate lifelong: val/score = throughput)
 online_expert:
   _target_: tokf.training.callbacks.OnlineExpert
   every_n_epochs: 1
@@ -28,6 +29,7 @@ online_expert:
   node_limit: 2000
   fallback: null     # ecbs: label the states CBS gives up on (crowded ones)
   seed: ${seed}
+# recipe=lifelong adds lifelong_expert: DAgger on lifelong rollouts, RHCR's windowed labels
 epoch_timer:
   _target_: tokf.training.callbacks.EpochTimer
 learning_rate:

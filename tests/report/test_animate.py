@@ -222,3 +222,38 @@ def test_real_evaluation_outputs(tmp_path):
     assert animate.default_focus(positions, goals) == 1
     out = animate_from_eval(tmp_path / "eval", tmp_path / "idle.gif", fps=FPS)
     assert frame_units(out)[1] == len(positions) + HOLD
+
+
+def lifelong_record(case_id: str = "ll-0", second_reaches: int = 1) -> dict:
+    """Two robots, 5 steps, goals given at the step they were handed out (tokf-evaluate
+    mode=lifelong's record): robot 0 reaches (0, 2) at step 2 and gets (0, 0)."""
+    return {
+        "case_id": case_id,
+        "map_file": "",
+        "map_rows": MAP,
+        "starts": [[0, 0], [5, 5]],
+        "goals": [[[0, 0, 2], [2, 0, 0]], [[0, 5, 3], [4, 2, 2]][: 1 + second_reaches]],
+        "goals_reached": [1, second_reaches],
+        "paths": [
+            [[0, 0], [0, 1], [0, 2], [0, 1], [0, 0]],
+            [[5, 5], [5, 4], [5, 3], [4, 3], [3, 3]],
+        ],
+    }
+
+
+def test_lifelong_goals_follow_the_steps_they_were_given(tmp_path):
+    timeline = animate.goals_over_time(lifelong_record(), 5)
+    assert timeline[:2, 0].tolist() == [[0, 2], [0, 2]] and timeline[2:, 0].tolist() == [[0, 0]] * 3
+    assert timeline[:4, 1].tolist() == [[5, 3]] * 4 and timeline[4, 1].tolist() == [2, 2]
+    _, _, first, _ = animate.parse_record(lifelong_record())
+    assert first.tolist() == [[0, 2], [5, 3]]
+    one_shot = animate.goals_over_time(record(), 3)
+    assert (one_shot == np.array(record()["goals"])).all()
+    stored, shown = frame_units(animate_rollout(lifelong_record(), tmp_path / "l.gif", fps=FPS))
+    assert shown == 5 + HOLD
+    assert verdict({"case_id": "ll-0", "throughput": "0.4"}) == "throughput 0.400"
+
+
+def test_a_lifelong_evaluation_draws_its_weakest_case_by_default():
+    records = [lifelong_record("ll-0"), lifelong_record("ll-1", second_reaches=0)]
+    assert choose_case(records, {}, None) == 1

@@ -217,3 +217,23 @@ def test_mixed_team_sizes_train_in_batches_of_one_size(tmp_path):
     policy = load_policy(out / "policy.pt")
     policy.reset(np.zeros((5, 5), dtype=bool), np.array([[0, 0], [4, 4]]))
     assert policy.act(np.array([[2, 2], [3, 3]])).shape == (2,)
+
+
+def test_lifelong_recipe_learns_from_windowed_labels_and_picks_by_throughput(
+    smoke_data_dir, tmp_path
+):
+    out = tmp_path / "run"
+    result = run("tokf-train", "experiment=smoke", "recipe=lifelong", "model=tokf_sage",
+                 "model.hops=2", "logger=csv", f"data_dir={smoke_data_dir}", f"out_dir={out}",
+                 "callbacks.lifelong_expert.num_cases=3", "callbacks.lifelong_expert.steps=12",
+                 "callbacks.rollout_validation.lifelong_steps=16")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "lifelong expert: 3 rollouts" in result.stderr and "windows added" in result.stderr
+    assert "cases added" not in result.stderr  # no one-shot online expert
+    payload = read_policy_payload(out / "policy.pt")
+    execution = payload["execution"]
+    assert execution["shield"] == "pibt" and execution["action_selection"] == "argmax"
+    metrics = (out / "csv" / "metrics.csv").read_text()
+    assert "val/throughput" in metrics and "lifelong_expert/added_cases" in metrics
+    assert json.loads((out / "run.json").read_text())["best_val_success_rate"] is None
+

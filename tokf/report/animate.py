@@ -31,6 +31,7 @@ from matplotlib.patches import Circle, Polygon, Rectangle
 
 from tokf.io import atomic_path
 from tokf.world import communication_graph, pad_paths
+from tokf.world.lifelong import goal_timeline
 
 log = logging.getLogger(__name__)
 
@@ -78,7 +79,10 @@ def parse_record(record: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
         raise ValueError("rollout record: map_rows must be non-empty rows of equal length")
     obstacles = np.array([[ch != "." for ch in row] for row in rows], dtype=bool)
     starts = np.asarray(record["starts"], dtype=np.int64).reshape(-1, 2)
-    goals = np.asarray(record["goals"], dtype=np.int64).reshape(-1, 2)
+    if is_lifelong(record):
+        goals = np.array([given[0][1:] for given in record["goals"]], dtype=np.int64).reshape(-1, 2)
+    else:
+        goals = np.asarray(record["goals"], dtype=np.int64).reshape(-1, 2)
     paths = record["paths"]
     if not (len(starts) == len(goals) == len(paths)) or not paths:
         raise ValueError(
@@ -88,6 +92,21 @@ def parse_record(record: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
         raise ValueError("rollout record: an agent's path is empty")
     positions = pad_paths([np.asarray(path, dtype=np.int64) for path in paths])
     return obstacles, starts, goals, positions
+
+
+def is_lifelong(record: dict) -> bool:
+    """A lifelong rollout's record: each robot's goals as ``[t, row, col]`` rows, the step
+    each was given (``tokf-evaluate mode=lifelong``)."""
+    goals = record.get("goals") or [[]]
+    return bool(goals[0]) and isinstance(goals[0][0], list)
+
+
+def goals_over_time(record: dict, steps: int) -> np.ndarray:
+    """``T x N x 2``: every robot's goal at every step of the record (one-shot: its one goal)."""
+    if not is_lifelong(record):
+        goals = np.asarray(record["goals"], dtype=np.int64).reshape(-1, 2)
+        return np.broadcast_to(goals, (steps, *goals.shape)).copy()
+    return goal_timeline(record["goals"], steps)
 
 
 def default_focus(positions: np.ndarray, goals: np.ndarray) -> int:
@@ -104,7 +123,10 @@ def _flag(value: object) -> bool:
 
 
 def verdict(result: dict) -> str:
-    """``SUCCESS``, ``FAILED (deadlock)`` or ``FAILED (time limit)`` from a results row."""
+    """``SUCCESS``, ``FAILED (deadlock)`` or ``FAILED (time limit)`` from a results row; a
+    lifelong row's throughput (goals reached per step)."""
+    if "throughput" in result and "success" not in result:
+        return f"throughput {float(result['throughput']):.3f}"
     if _flag(result.get("success")):
         return "SUCCESS"
     return "FAILED (deadlock)" if _flag(result.get("deadlock")) else "FAILED (time limit)"
@@ -153,7 +175,14 @@ def animate_rollout(
     steps, num_agents = positions.shape[:2]
     if fps <= 0:
         raise ValueError(f"fps must be positive, got {fps}")
-    focus = default_focus(positions, goals) if focus_agent is None else int(focus_agent)
+    timeline = goals_over_time(record, steps)  # T x N x 2
+    lifelong = is_lifelong(record)
+    if focus_agent is None and lifelong:  # the robot that reached the fewest goals
+        focus = int(np.argmin(record.get("goals_reached") or [0]))
+    elif focus_agent is None:
+        focus = default_focus(positions, goals)
+    else:
+        focus = int(focus_agent)
     if not 0 <= focus < num_agents:
         raise ValueError(f"focus_agent {focus} is not an agent of this case (0..{num_agents - 1})")
     case_id = str(record.get("case_id", ""))
@@ -161,7 +190,9 @@ def animate_rollout(
     end_text = verdict(result) if result is not None else ""
     colours = _agent_colours(num_agents)
     light = 0.45 * colours + 0.55  # on goal: the agent's colour washed towards white
-    on_goal = (positions == goals[None]).all(axis=-1)  # T x N
+    on_goal = (positions == timeline).all(axis=-1)  # T x N
+    # Goals reached by step t (lifelong: a robot on its goal gets the next one at once).
+    reached = np.cumsum(np.concatenate([[0], (timeline[1:] != timeline[:-1]).any(-1).sum(1)]))
 
     # A Figure with its own Agg canvas (not pyplot): no global backend switch, nothing left
     # open in a notebook or a long-running process that imports this module.
@@ -188,8 +219,9 @@ def animate_rollout(
 
     cell_pt = 72 * FIGSIZE_IN * 0.74 / max(height, width)  # a cell's side in points
     label_pt = float(np.clip(0.42 * cell_pt, 3.0, 9.0))
+    goal_boxes = []
     for agent, (gr, gc) in enumerate(goals):
-        ax.add_patch(
+        box = ax.add_patch(
             Rectangle(
                 (gc - 0.42, gr - 0.42),
                 0.84,
@@ -200,6 +232,7 @@ def animate_rollout(
                 zorder=2,
             )
         )
+        goal_boxes.append(box)
 
     legend = fig.legend(
         handles=_legend_handles(),
@@ -267,7 +300,10 @@ def animate_rollout(
     heading = ax.set_title("", fontsize=8, pad=4)
 
     def draw(t: int, final: bool) -> None:
-        here = positions[t]
+        here, goals = positions[t], timeline[t]
+        if lifelong:
+            for agent, box in enumerate(goal_boxes):
+                box.set_xy((goals[agent, 1] - 0.42, goals[agent, 0] - 0.42))
         xy = here[:, ::-1].astype(float)  # (row, col) -> (x = col, y = row)
         for agent in range(num_agents):
             home = bool(on_goal[t, agent])
@@ -304,7 +340,10 @@ def animate_rollout(
             boundary.set_data([], [])
             towards_area.set_visible(False)
 
-        status = f"step {t}/{steps - 1}   on goal {int(on_goal[t].sum())}/{num_agents}"
+        if lifelong:
+            status = f"step {t}/{steps - 1}   goals reached {int(reached[t])}"
+        else:
+            status = f"step {t}/{steps - 1}   on goal {int(on_goal[t].sum())}/{num_agents}"
         status += f"   focus: agent {focus}"
         if final and end_text:
             status += f"   {end_text}"
@@ -313,7 +352,7 @@ def animate_rollout(
         if final and end_text:
             banner.set_text(end_text)
             banner.get_bbox_patch().set_facecolor(
-                TOWARDS_COLOUR if end_text == "SUCCESS" else FOCUS_COLOUR
+                FOCUS_COLOUR if end_text.startswith("FAILED") else TOWARDS_COLOUR
             )
             banner.get_bbox_patch().set_alpha(0.8)
 
@@ -438,9 +477,13 @@ def choose_case(records: list[dict], results: dict[str, dict], case: str | int |
 
     ``case``: a case id, or an index into ``rollouts.jsonl`` (an int, or a string of digits
     that is not a case id); ``None``: the most instructive case, the first failure (a
-    deadlock first), else the longest successful rollout.
+    deadlock first), else the longest successful rollout; lifelong rollouts: the one whose
+    robots reached the fewest goals each.
     """
     ids = [str(record.get("case_id", "")) for record in records]
+    if case is None and all(is_lifelong(record) for record in records):
+        # Lifelong: nothing fails; the case whose robots reached the fewest goals per robot.
+        return int(np.argmin([np.mean(rec.get("goals_reached") or [0]) for rec in records]))
     if case is None:
         rows = [results.get(case_id) for case_id in ids]
         failed = [i for i, (rec, row) in enumerate(zip(records, rows)) if _failed(rec, row)]

@@ -1,4 +1,5 @@
-"""Callbacks: validation by rollout, the online expert, and the wall time of every epoch."""
+"""Callbacks: validation by rollout (one-shot or lifelong), the online experts (one-shot and
+lifelong DAgger), and the wall time of every epoch."""
 
 from __future__ import annotations
 
@@ -45,16 +46,29 @@ class RolloutValidation(Callback):
     ``val/score``, which chooses the best checkpoint: the success rate, ties broken by the
     flowtime increase (``SR - 0.005 min(FI, 1)``: a difference in FI never outweighs one case
     of 100 more solved, but among equal success rates the shorter paths win).
+
+    ``lifelong_steps`` (a number of steps): validate lifelong instead, the cases' first goals
+    then seeded ones (POGEMA's generator, seed ``seed``): ``val/throughput`` (goals reached per
+    step, per case, averaged) is ``val/score``.
     """
 
-    def __init__(self, num_cases: int = 100, seed: int = 0) -> None:
-        self.num_cases, self.seed = num_cases, seed
+    def __init__(
+        self, num_cases: int = 100, seed: int = 0, lifelong_steps: int | None = None
+    ) -> None:
+        self.num_cases, self.seed, self.lifelong_steps = num_cases, seed, lifelong_steps
         self.scores: dict[int, tuple[float, float]] = {}  # epoch -> (val/score, success rate)
 
     def on_validation_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
         if trainer.sanity_checking:
             return
         cases = trainer.datamodule.valid_cases[: self.num_cases]
+        if self.lifelong_steps:
+            outcomes = _lifelong_rollouts(pl_module, cases, self.lifelong_steps, self.seed)
+            rate = float(np.mean([outcome.throughput for _, outcome in outcomes]))
+            pl_module.log("val/throughput", rate)
+            pl_module.log("val/score", rate)
+            self.scores[trainer.current_epoch] = (rate, float("nan"))
+            return
         summary = summarize(result_rows(cases, _rollout(pl_module, cases, self.seed)))
         pl_module.log("val/success_rate", summary["success_rate"])
         increase = summary["flowtime_increase"]
@@ -67,7 +81,8 @@ class RolloutValidation(Callback):
 
     def best_success_rate(self) -> float | None:
         """The success rate of the epoch with the best ``val/score``."""
-        return max(self.scores.values())[1] if self.scores else None
+        best = max(self.scores.values())[1] if self.scores else None
+        return None if best is None or np.isnan(best) else best  # lifelong: no success rate
 
     def state_dict(self) -> dict:  # kept in checkpoints, so a resumed run knows every epoch
         return {"scores": {str(epoch): list(value) for epoch, value in self.scores.items()}}
@@ -118,9 +133,7 @@ class OnlineExpert(Callback):
         from tokf.world import GridMap, Instance, pad_paths
 
         datamodule = trainer.datamodule
-        pool = datamodule.train_cases
-        first = (trainer.current_epoch // self.every_n_epochs * self.num_cases) % len(pool)
-        cases = [pool[(first + i) % len(pool)] for i in range(min(self.num_cases, len(pool)))]
+        cases = _epoch_cases(datamodule.train_cases, trainer.current_epoch, self)
         started = time.perf_counter()
         outcomes = _rollout(pl_module, cases, self.seed + trainer.current_epoch)
         failures = added = 0
@@ -157,6 +170,116 @@ class OnlineExpert(Callback):
             self.added_cases,
             time.perf_counter() - started,
         )
+
+
+class LifelongExpert(Callback):
+    """DAgger for lifelong use: learn from the states the policy visits when it never stops.
+
+    Every ``every_n_epochs`` epochs, run the policy lifelong for ``steps`` steps on
+    ``num_cases`` training cases (a different window each time: their maps and starts, their
+    goals first, then seeded ones, POGEMA's generator), under the deployed execution. From each
+    rollout ``states_per_rollout`` visited states are drawn; RHCR's windowed expert (windowed
+    PBS, :class:`tokf.expert.rhcr.WindowedSolver`) plans every robot from there towards its
+    goal of that moment, conflict-free for ``window`` steps, and those steps (what RHCR would
+    execute) join the training set. Windowed labels exist at any density: tens of
+    milliseconds at 64 robots on 20x20, where CBS from the same state gives up.
+    """
+
+    def __init__(
+        self,
+        every_n_epochs: int = 1,
+        num_cases: int = 100,
+        steps: int = 64,
+        states_per_rollout: int = 4,
+        window: int = 10,
+        time_limit: float = 2.0,
+        seed: int = 0,
+    ) -> None:
+        if window < 1 or steps < 1:
+            raise ValueError("lifelong_expert: window and steps must be at least 1")
+        self.every_n_epochs, self.num_cases, self.steps = every_n_epochs, num_cases, steps
+        self.states_per_rollout, self.window = states_per_rollout, window
+        self.time_limit, self.seed = time_limit, seed
+        self.rng = np.random.default_rng(seed)
+        self.added_cases = 0
+
+    def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
+        if (trainer.current_epoch + 1) % self.every_n_epochs:
+            return
+        from tokf.expert.rhcr import WindowedSolver, cell_at
+        from tokf.world.lifelong import goal_timeline
+
+        datamodule = trainer.datamodule
+        cases = _epoch_cases(datamodule.train_cases, trainer.current_epoch, self)
+        started = time.perf_counter()
+        rollouts = _lifelong_rollouts(
+            pl_module, cases, self.steps, self.seed + trainer.current_epoch
+        )
+        added = unsolved = 0
+        for case, outcome in rollouts:
+            solver = WindowedSolver(case.obstacles)
+            timeline = goal_timeline(outcome.goals, len(outcome.paths))
+            width = case.obstacles.shape[1]
+            for t in self.rng.choice(self.steps, self.states_per_rollout).tolist():
+                positions, goals = outcome.paths[t], timeline[t]
+                plan = solver.solve(
+                    solver.cells(positions), solver.cells(goals), self.window, self.time_limit
+                )
+                if not plan.solved:
+                    unsolved += 1
+                    continue  # no label from this state: the window's search gave up
+                cells = [[cell_at(path, k) for path in plan.paths] for k in range(self.window + 1)]
+                joint = np.stack(np.divmod(np.array(cells, dtype=np.int64), width), axis=-1)
+                if (joint[1:] != joint[:1]).any():
+                    datamodule.train_store.add(case.obstacles, joint, goals)
+                    added += 1
+        self.added_cases += added
+        throughput = float(np.mean([outcome.throughput for _, outcome in rollouts]))
+        pl_module.log("lifelong_expert/throughput", throughput)
+        pl_module.log("lifelong_expert/added_cases", float(self.added_cases))
+        log.info(
+            "lifelong expert: %d rollouts (throughput %.3f), %d windows added (%d in all), "
+            "%d unsolved, %.1f s",
+            len(rollouts),
+            throughput,
+            added,
+            self.added_cases,
+            unsolved,
+            time.perf_counter() - started,
+        )
+
+
+def _epoch_cases(pool: list[EvalCase], epoch: int, expert) -> list[EvalCase]:
+    """The online expert's ``num_cases`` training cases of this epoch: a window that moves on
+    through the pool from one round to the next (``every_n_epochs`` epochs a round)."""
+    first = (epoch // expert.every_n_epochs * expert.num_cases) % len(pool)
+    return [pool[(first + i) % len(pool)] for i in range(min(expert.num_cases, len(pool)))]
+
+
+def _lifelong_rollouts(
+    module: LightningModule, cases: list[EvalCase], steps: int, seed: int
+) -> list[tuple[EvalCase, object]]:
+    """Lifelong rollouts of the module's policy on ``cases`` (grouped into batches of one map
+    shape and team size): ``(case, LifelongOutcome)`` pairs, in the cases' order."""
+    from tokf.rollout.lifelong import lifelong_rollout
+    from tokf.world.lifelong import TaskStream
+
+    groups: dict[tuple, list[int]] = {}
+    for index, case in enumerate(cases):
+        groups.setdefault((case.obstacles.shape, len(case.starts)), []).append(index)
+    found: dict[int, object] = {}
+    was_training = module.policy.training
+    try:
+        for members in groups.values():
+            obstacles = np.stack([cases[i].obstacles for i in members])
+            starts = np.stack([cases[i].starts for i in members])
+            goals = np.stack([cases[i].goals for i in members])
+            tasks = TaskStream.generated(obstacles, goals, seed=seed)
+            outcomes = lifelong_rollout(_policy_of(module), obstacles, starts, tasks, steps, seed)
+            found.update(zip(members, outcomes))
+    finally:
+        module.policy.train(was_training)
+    return [(cases[i], found[i]) for i in range(len(cases))]
 
 
 def _stuck_state(positions: np.ndarray, expert_makespan: int) -> np.ndarray:

@@ -191,6 +191,17 @@ def replay_tasks(tasks: TaskStream, trajectory: np.ndarray) -> tuple[np.ndarray,
     return np.stack(goals), np.stack(arrived) if arrived else np.zeros((0, *shape), dtype=bool)
 
 
+def goal_timeline(given: Sequence[np.ndarray], steps: int) -> np.ndarray:
+    """``T x N x 2``: every robot's goal at every time ``0 .. steps - 1`` from the goals it was
+    given (``given[i]``: ``K x 3`` rows ``(t, row, col)``, the time each goal was handed out,
+    as a lifelong rollout records them; the first at ``t = 0``)."""
+    timeline = np.zeros((steps, len(given), 2), dtype=np.int64)
+    for robot, rows in enumerate(given):
+        for t, row, col in np.asarray(rows, dtype=np.int64).reshape(-1, 3).tolist():
+            timeline[min(t, steps) :, robot] = (row, col)
+    return timeline
+
+
 def throughput(goals_reached: np.ndarray, max_episode_steps: int) -> np.ndarray:
     """POGEMA's ``avg_throughput`` of each case: its goals reached (``B x N``, per robot; or
     ``N`` for one case) summed over robots, over ``max_episode_steps``."""
