@@ -227,3 +227,26 @@ def test_root_weight_tokf_equals_sage_when_thetas_match() -> None:
     with torch.no_grad():
         tokf.theta_backwards.fill_(0.1)
     assert not torch.allclose(tokf(x, edge_index, towards), sage(x, edge_index))
+
+
+@pytest.mark.parametrize("root_weight", [False, True])
+def test_large_graphs_aggregate_as_one_sparse_product_with_the_same_result(
+    root_weight, monkeypatch
+) -> None:
+    from tokf.models import graph
+
+    torch.manual_seed(3)
+    conv = TOKFSAGEConv(8, 6, weighted=True, theta_towards=0.8, theta_backwards=0.3,
+                        root_weight=root_weight)
+    x = torch.randn(40, 8)
+    edge_index = torch.randint(0, 40, (2, 300))
+    edge_index = edge_index[:, edge_index[0] != edge_index[1]]
+    edge_index[1, :5] = 39  # a node with several incoming edges; others none
+    towards = torch.rand(edge_index.size(1)) > 0.5
+    per_edge = conv(x, edge_index, towards)
+    monkeypatch.setattr(graph, "SPARSE_MIN_EDGES", 0)
+    with torch.no_grad():
+        sparse = conv(x, edge_index, towards)
+    assert torch.allclose(per_edge, sparse, atol=1e-6)
+    conv(x, edge_index, towards).sum().backward()  # training keeps the per-edge messages
+    assert conv.theta_towards.grad is not None

@@ -9,6 +9,7 @@ source j lies in target i's towards half-plane. A batch of cases is one block-di
 
 from __future__ import annotations
 
+import warnings
 from typing import Literal
 
 import torch
@@ -20,6 +21,11 @@ from torch_geometric.nn.conv.gcn_conv import gcn_norm
 GraphKind = Literal["none", "gso", "sage", "tokf_sage"]
 GRAPH_KINDS = ("none", "gso", "sage", "tokf_sage")
 THETA_MIN = 1e-3
+# From this many edges (thousands of robots in one graph) a SAGE layer that decides (no
+# gradient) aggregates with one sparse product instead of gathering a message per edge: ~3x
+# faster there, equal to float rounding; below it (every rollout of up to ~1,000 robots) and
+# in training, the per-edge messages as always.
+SPARSE_MIN_EDGES = 100_000
 
 
 def sample_neighbours(
@@ -178,7 +184,7 @@ class TOKFSAGEConv(MessagePassing):
             root = self.lin_root(x)
             x = self.lin(x)
             scale = None if scale is None else scale.to(x.dtype)
-            out = root + self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
+            out = root + self._aggregate(edge_index, x, scale)
         else:
             x = self.lin(x)
             # The node's own term joins the mean as a self loop with factor 1.
@@ -186,10 +192,28 @@ class TOKFSAGEConv(MessagePassing):
             edge_index = torch.cat([edge_index, loops], dim=1)
             if scale is not None:
                 scale = torch.cat([scale, x.new_ones(num_nodes)]).to(x.dtype)
-            out = self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
+            out = self._aggregate(edge_index, x, scale)
         if self.bias is not None:
             out = out + self.bias
         return sage_output(out, self.activation, self.normalize)
+
+    def _aggregate(self, edge_index: Tensor, x: Tensor, scale: Tensor | None) -> Tensor:
+        """The mean of ``scale``-weighted messages ``x_j`` at every target node."""
+        num_nodes = x.size(0)
+        if edge_index.size(1) < SPARSE_MIN_EDGES or torch.is_grad_enabled():
+            return self.propagate(edge_index, x=x, scale=scale, size=(num_nodes, num_nodes))
+        values = x.new_ones(edge_index.size(1)) if scale is None else scale
+        # Row = target, column = source: (A x)_i sums i's incoming messages; mean: / count.
+        order = torch.argsort(edge_index[1], stable=True)
+        source, target, values = edge_index[0][order], edge_index[1][order], values[order]
+        count = torch.bincount(target, minlength=num_nodes)
+        rows = torch.zeros(num_nodes + 1, dtype=torch.int64, device=x.device)
+        rows[1:] = torch.cumsum(count, 0)
+        with warnings.catch_warnings():  # "sparse CSR support is in beta": we use its product
+            warnings.simplefilter("ignore", UserWarning)
+            adjacency = torch.sparse_csr_tensor(rows, source, values, (num_nodes, num_nodes))
+            total = adjacency @ x
+        return total / count.clamp(min=1).to(x.dtype).unsqueeze(-1)
 
     def message(self, x_j: Tensor, scale: Tensor | None) -> Tensor:
         return x_j if scale is None else scale.unsqueeze(-1) * x_j
