@@ -4,11 +4,11 @@
 # execution: make way and until-goal cost throughput); DAgger on lifelong rollouts, each visited
 # state labelled by RHCR's windowed expert (windowed PBS, w=10: labels at any density); the
 # checkpoint chosen by lifelong throughput on the validation cases. Fine-tune a one-shot model:
-#   tokf-generate data=lifelong
+#   tokf-generate data=lifelong && tokf-generate data=crowds
 #   tokf-train experiment=cpu_long data_name=lifelong recipe=lifelong model=tokf_sage \
 #       model.hops=3 init_from=tokf_sage_k3_ctg_mixed module.lr=3e-4 trainer.max_epochs=4 \
-#       'datamodule.train_splits=[random_032,dense_032,maze_032,random_064]' \
-#       'datamodule.valid_splits=[valid_032,valid_064]'
+#       'datamodule.train_splits=[random_032,crowds/dense_032,crowds/maze_032,crowds/random_064]' \
+#       'datamodule.valid_splits=[valid_032,crowds/valid_064]'
 defaults:
   - override /execution: pibt
 recipe_suffix: -lifelong
