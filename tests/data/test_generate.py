@@ -104,6 +104,13 @@ def test_cases_are_valid_and_optimal(smoke_dataset):
                 check_paths(instance.grid.obstacles, instance.starts, instance.goals, paths) == []
             )
             assert cases.sum_of_costs[case] >= instance.lower_bounds().sum()
+        ratios = [
+            cases.sum_of_costs[case] / instance.lower_bounds().sum()
+            for case in range(len(cases))
+            for instance in [cases.instance(case)]
+        ]
+        quality = manifest["splits"][split]["sum_of_costs_over_lower_bound"]
+        assert quality["mean"] == pytest.approx(np.mean(ratios), abs=1e-4) and quality["p50"] >= 1
     # Splits are by map: no map appears in two splits.
     maps = {
         split: {m.tobytes() for m in load_split(smoke_dataset, split).maps}

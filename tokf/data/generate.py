@@ -27,7 +27,7 @@ from tokf.data.shards import sha256_of, write_npz
 from tokf.data.spec import DatasetSpec, DatasetSpecError, ShardSpec, SplitSpec
 from tokf.expert import SolverError, solve_with_fallback
 from tokf.io import atomic_write_text
-from tokf.world.grid import GridMap
+from tokf.world.grid import GridMap, shortest_path_lengths
 from tokf.world.instance import sample_instance
 from tokf.world.paths import pad_paths
 
@@ -141,9 +141,27 @@ def _check_existing(out_dir: Path, spec: DatasetSpec) -> None:
         )
 
 
+def cost_over_lower_bound(shard_file: Path) -> np.ndarray:
+    """Per case of a shard: the expert plan's sum of costs over the sum of the robots' BFS
+    distances (1: every robot on a shortest path; what the labels' quality is judged by)."""
+    with np.load(shard_file) as arrays:
+        maps, case_map = arrays["maps"], arrays["case_map"]
+        starts, goals = arrays["starts"].astype(np.int64), arrays["goals"].astype(np.int64)
+        costs = arrays["sum_of_costs"].astype(np.float64)
+    bounds = np.array(
+        [
+            shortest_path_lengths(maps[m], s, g).sum()
+            for m, s, g in zip(case_map.tolist(), starts, goals)
+        ],
+        dtype=np.float64,
+    )
+    return costs / np.maximum(bounds, 1)
+
+
 def write_manifest(out_dir: Path, spec: DatasetSpec) -> dict:
     """Describe what is on disk now: every shard present, its hash, and solver statistics."""
     shards, runtimes, redraws, fallback, missing = [], [], 0, 0, []
+    quality: dict[str, list[np.ndarray]] = {s.name: [] for s in spec.splits}
     splits: dict[str, dict] = {
         s.name: {
             "maps": 0,
@@ -167,6 +185,7 @@ def write_manifest(out_dir: Path, spec: DatasetSpec) -> dict:
         fallback += stats.get("fallback", 0)
         splits[shard.split.name]["maps"] += shard.num_maps
         splits[shard.split.name]["cases"] += shard.num_cases
+        quality[shard.split.name].append(cost_over_lower_bound(path))
         shards.append(
             {
                 "index": shard.index,
@@ -178,6 +197,13 @@ def write_manifest(out_dir: Path, spec: DatasetSpec) -> dict:
                 "sha256": sha256_of(path),
             }
         )
+    for name, ratios in quality.items():
+        if ratios:  # label quality: how far the expert's plans are from the lower bound
+            ratio = np.concatenate(ratios)
+            splits[name]["sum_of_costs_over_lower_bound"] = {
+                "mean": round(float(ratio.mean()), 4),
+                **{f"p{q}": round(float(np.percentile(ratio, q)), 4) for q in (50, 90, 100)},
+            }
     times = np.array(runtimes) if runtimes else np.zeros(1)
     manifest = {
         "name": spec.name,
