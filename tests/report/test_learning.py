@@ -282,3 +282,26 @@ def test_lifelong_runs_pair_on_throughput(tmp_path):
     assert "suite=pogema_lmapf_random 'suite.seeds=[0,1,2]' 'suite.num_agents=[64]'" in alone
     text = learning.markdown(table)
     assert "| throughput |" in text and "cost vs no learning" in text
+
+
+def test_lifelong_runs_on_a_split_never_pair_with_one_shot_runs_of_its_cases(tmp_path):
+    root = tmp_path / "eval"
+    write_eval(root, "demo/agents_010/pibt", "pibt", "pibt", [1, 0, 1])  # one-shot
+    for folder, policy, values in (
+        ("demo-lifelong/agents_010/learned", "tokf_sage_k3_ctg_mixed", [2.5, 2.0, 3.0]),
+        ("demo-lifelong/agents_010/pibt", "pibt", [2.0, 2.0, 2.5]),
+    ):
+        path = root / folder
+        path.mkdir(parents=True)
+        pd.DataFrame(
+            {"case_id": [f"case-{i}" for i in range(3)], "num_agents": 10, "throughput": values}
+        ).to_csv(path / "results.csv", index=False)
+        summary = {"policy": policy, "instances": SPLIT, "mode": "lifelong", "max_steps": 128,
+                   "tasks_seed": 0, "execution": settings("pibt")}
+        (path / "summary.json").write_text(json.dumps(summary))
+    table, notes = learning.comparison(learning.load_evaluations(root))
+    [row] = table.itertuples()
+    assert row.measure == "throughput" and row.difference == pytest.approx(1 / 3)
+    assert row.setting == f"{SPLIT} (lifelong, 128 steps, tasks seed 0)"
+    [alone] = notes  # its network alone: the command runs it lifelong too
+    assert f"mode=lifelong instances={SPLIT} max_steps=128 tasks.seed=0" in alone

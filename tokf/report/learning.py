@@ -158,6 +158,10 @@ def read_evaluation(folder: Path, eval_dir: Path) -> Evaluation:
             arguments = f"instances=<the cases of {setting}>"
         if latched:
             setting, arguments = f"{setting} (protocol li)", f"{arguments} protocol=li"
+        if summary.get("mode") == "lifelong":  # the same cases lifelong are another setting
+            steps, seed = summary.get("max_steps"), summary.get("tasks_seed")
+            setting = f"{setting} (lifelong, {steps} steps, tasks seed {seed})"
+            arguments = f"mode=lifelong {arguments} max_steps={steps} tasks.seed={seed}"
     success = "success_latched" if latched else "success"
     solved = _truth(results[success]) if success in results else pd.Series(False, results.index)
     if "throughput" in results:  # lifelong: goals reached per step; no episode is "solved"
