@@ -79,6 +79,13 @@ def write_suite(root: Path, folder: str, policy: str, execution: str, csr: dict[
     (path / "summary.json").write_text(json.dumps(summary))
 
 
+def write_lifelong(path: Path, columns: dict, throughput: list[float], summary: dict) -> None:
+    """A lifelong evaluation: results.csv with ``columns`` and each case's throughput."""
+    path.mkdir(parents=True)
+    pd.DataFrame({**columns, "throughput": throughput}).to_csv(path / "results.csv", index=False)
+    (path / "summary.json").write_text(json.dumps(summary))
+
+
 def by_planner(table: pd.DataFrame, planner_start: str) -> pd.DataFrame:
     return table[table["planner"].str.startswith(planner_start)]
 
@@ -262,15 +269,11 @@ def test_lifelong_runs_pair_on_throughput(tmp_path):
         ("lmapf/learned", "tokf_sage_k3_ctg_mixed", [1.5, 2.0, 2.5]),
         ("lmapf/pibt", "pibt", [1.0, 2.0, 2.0]),
     ):
-        path = root / folder
-        path.mkdir(parents=True)
-        pd.DataFrame(
-            {"case_id": [f"wh-n64-s{i}" for i in range(3)], "num_agents": 64, "seed": [0, 1, 2],
-             "success": False, "flowtime": 0, "throughput": values}
-        ).to_csv(path / "results.csv", index=False)
+        columns = {"case_id": [f"wh-n64-s{i}" for i in range(3)], "num_agents": 64,
+                   "seed": [0, 1, 2], "success": False, "flowtime": 0}
         summary = {"policy": policy, "suite": "pogema_lmapf_random", "simulator": "pogema",
                    "execution": settings(BEST)}
-        (path / "summary.json").write_text(json.dumps(summary))
+        write_lifelong(root / folder, columns, values, summary)
     table, notes = learning.comparison(learning.load_evaluations(root))
     [row] = table.itertuples()
     # differences 0.5, 0, 0.5: mean 1/3, sd sqrt(1/12)
@@ -291,14 +294,10 @@ def test_lifelong_runs_on_a_split_never_pair_with_one_shot_runs_of_its_cases(tmp
         ("demo-lifelong/agents_010/learned", "tokf_sage_k3_ctg_mixed", [2.5, 2.0, 3.0]),
         ("demo-lifelong/agents_010/pibt", "pibt", [2.0, 2.0, 2.5]),
     ):
-        path = root / folder
-        path.mkdir(parents=True)
-        pd.DataFrame(
-            {"case_id": [f"case-{i}" for i in range(3)], "num_agents": 10, "throughput": values}
-        ).to_csv(path / "results.csv", index=False)
+        columns = {"case_id": [f"case-{i}" for i in range(3)], "num_agents": 10}
         summary = {"policy": policy, "instances": SPLIT, "mode": "lifelong", "max_steps": 128,
                    "tasks_seed": 0, "execution": settings("pibt")}
-        (path / "summary.json").write_text(json.dumps(summary))
+        write_lifelong(root / folder, columns, values, summary)
     table, notes = learning.comparison(learning.load_evaluations(root))
     [row] = table.itertuples()
     assert row.measure == "throughput" and row.difference == pytest.approx(1 / 3)
