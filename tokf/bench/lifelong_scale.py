@@ -33,7 +33,7 @@ import time
 import numpy as np
 import torch
 
-from tokf.bench.scale import time_decision
+from tokf.bench.scale import timed_act
 
 SETTINGS = (
     "warehouse:1000",
@@ -60,7 +60,7 @@ def floor(kind: str) -> np.ndarray:
 def measure(policy_spec: str, setting: str, steps: int) -> dict:
     """One row in this process (call in a fresh one: :func:`main` does)."""
     from tokf.rollout.evaluate import resident_memory_mb
-    from tokf.rollout.policy import LearnedPolicy, load_policy
+    from tokf.rollout.policy import load_policy
     from tokf.world.grid import largest_component
     from tokf.world.lifelong import TaskStream
     from tokf.world.step import joint_move_conflicts, shield
@@ -77,7 +77,6 @@ def measure(policy_spec: str, setting: str, steps: int) -> dict:
     tasks = TaskStream.generated(obstacles[None], first_goals, seed=0)
     name, _, execution = policy_spec.partition(":")
     policy = load_policy(name, execution or None)
-    learned = isinstance(policy, LearnedPolicy)
     before = resident_memory_mb(reset_peak=True)
     clock = time.perf_counter()
     policy.reset(obstacles[None], tasks.goals)
@@ -91,13 +90,7 @@ def measure(policy_spec: str, setting: str, steps: int) -> dict:
         if changed.any():
             policy._retarget(positions, tasks.goals.copy(), changed)
         times["new_goals"].append(time.perf_counter() - clock)
-        decided = 0.0
-        if learned:  # the decision's pieces, timed one by one (act computes them again)
-            decided = time_decision(policy, positions, times)
-        clock = time.perf_counter()
-        actions = policy.act(positions)
-        act = time.perf_counter() - clock
-        times["execution"].append(max(act - decided, 0.0))
+        actions, act = timed_act(policy, positions, times)
         clock = time.perf_counter()
         moved = shield(obstacles[None], positions, actions, rng).positions
         tasks_reached = tasks.update(moved)

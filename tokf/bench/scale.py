@@ -29,7 +29,7 @@ PARTS = ("observation", "graph", "forward", "execution", "world")
 def measure(policy_name: str, num_agents: int, side: int, steps: int) -> dict:
     """One setting in this process (call in a fresh one: :func:`main` does)."""
     from tokf.rollout.evaluate import resident_memory_mb
-    from tokf.rollout.policy import LearnedPolicy, load_policy
+    from tokf.rollout.policy import load_policy
     from tokf.world import GridMap, Simulator, sample_instance
 
     rng = np.random.default_rng(side * 10_000 + num_agents)
@@ -43,16 +43,9 @@ def measure(policy_name: str, num_agents: int, side: int, steps: int) -> dict:
     policy.reset(obstacles, goals)
     setup = time.perf_counter() - started
     times: dict[str, list[float]] = {part: [] for part in (*PARTS, "step")}
-    learned = isinstance(policy, LearnedPolicy)
     for _ in range(steps):
         positions = simulator.positions
-        decided = 0.0
-        if learned:  # the decision's pieces, timed one by one (act recomputes them)
-            decided = time_decision(policy, positions, times)
-        clock = time.perf_counter()
-        actions = policy.act(positions)
-        act = time.perf_counter() - clock
-        times["execution"].append(max(act - decided, 0.0))
+        actions, act = timed_act(policy, positions, times)
         clock = time.perf_counter()
         simulator.step(actions)
         world = time.perf_counter() - clock
@@ -92,6 +85,21 @@ def time_decision(policy, positions: np.ndarray, times: dict[str, list[float]]) 
         )
     times["forward"].append(time.perf_counter() - clock)
     return sum(times[part][-1] for part in ("observation", "graph", "forward"))
+
+
+def timed_act(policy, positions: np.ndarray, times: dict[str, list[float]]) -> tuple:
+    """``policy.act(positions)`` timed: a learned policy's decision piece by piece first
+    (:func:`time_decision`; ``act`` computes it again), the rest of ``act`` appended to
+    ``times["execution"]``; returns the actions and ``act``'s seconds."""
+    from tokf.rollout.policy import LearnedPolicy
+
+    learned = isinstance(policy, LearnedPolicy)
+    decided = time_decision(policy, positions, times) if learned else 0.0
+    clock = time.perf_counter()
+    actions = policy.act(positions)
+    act = time.perf_counter() - clock
+    times["execution"].append(max(act - decided, 0.0))
+    return actions, act
 
 
 def main(argv: list[str]) -> None:

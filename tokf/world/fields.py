@@ -56,7 +56,7 @@ class GoalFields:
         self.goals = np.full_like(goals, -1)
         self.searched = 0  # BFS fields computed so far (the rest were shared or reused)
         self._live: dict[tuple[int, int], int] = {}  # (case, goal cell) -> slot
-        self._users = np.zeros(0, dtype=np.int64)  # robots reading each slot
+        self._users: list[int] = []  # robots reading each slot
         self._key: list[tuple[int, int]] = []  # each slot's (case, goal cell)
         self._retired: OrderedDict[tuple[int, int], int] = OrderedDict()  # oldest first
         self._unused: list[int] = []  # slots holding nothing
@@ -110,7 +110,7 @@ class GoalFields:
         keys = [self._key[old] for old in used.tolist()]
         self._key = [(renumber[case], cell) for case, cell in keys]
         self._live = {key: slot for slot, key in enumerate(self._key)}
-        self._users = np.bincount(self.slot.ravel(), minlength=len(used)).astype(np.int64)
+        self._users = np.bincount(self.slot.ravel(), minlength=len(used)).tolist()
         self._retired.clear()
         self._unused = []
 
@@ -147,7 +147,7 @@ class GoalFields:
             return self._retired.popitem(last=False)[1]
         slot = len(self._key)
         self._key.append((-1, -1))
-        self._users = np.append(self._users, 0)
+        self._users.append(0)  # a list: one append per new slot, no copy of the others
         if slot >= len(self.table):  # grow by half again: amortized copies
             grown = max(slot + 1, len(self.table) * 3 // 2)
             table = np.empty((grown, *self.table.shape[1:]), dtype=self.dtype)
