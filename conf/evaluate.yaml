@@ -29,6 +29,13 @@ sampling: null        # SAGE kinds: full | sample neighbours at evaluation (null
 progress: true
 threads: null         # torch intra-op threads; null: torch's default (every core)
 zoo: null             # a folder of <name>.pt looked up before the shipped tokf/zoo
+rhcr:                 # policy=rhcr's settings; null: the POGEMA benchmark's RHCR (results name the changed ones)
+  window: null        # planning window w (10)
+  horizon: null       # replanning period h (5)
+  time_limit: null    # seconds of wall clock per replan (10)
+  plan_new_goals: null  # tasks not known: plan a robot given a new goal at once (true)
+  known_goals: null   # tasks known (lifelong rollouts, LMAPF suites): next goals a windowed path goes on to (4)
+  seed: null          # tie-breaks of robots left unplanned (0)
 expert:               # for .scen files: the reference T* and FT*
   solver: auto        # auto (CBS's optimum where it can finish, LaCAM beyond) | cbs | ecbs | lacam
   time_limit: 30

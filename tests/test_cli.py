@@ -171,6 +171,20 @@ def test_evaluate_lifelong_on_a_split(smoke_dataset, tmp_path, policy):
     assert len(rows) == 3 and "goals" in json.loads(rows[0])
 
 
+def test_evaluate_takes_rhcrs_settings_and_names_them(smoke_dataset, tmp_path):
+    out = tmp_path / "w6"
+    common = ("mode=lifelong", f"instances={smoke_dataset / 'test'}", "max_steps=12",
+              "progress=false")  # fmt: skip
+    result = run("tokf-evaluate", "policy=rhcr", "rhcr.window=6", "rhcr.horizon=3",
+                 f"out_dir={out}", *common)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert json.loads((out / "summary.json").read_text())["policy"] == "rhcr-window6-horizon3"
+    result = run("tokf-evaluate", "policy=pibt", "rhcr.window=6", f"out_dir={tmp_path / 'p'}",
+                 *common)  # fmt: skip
+    assert result.returncode == 2 and "policy=rhcr's" in result.stderr
+    assert not (tmp_path / "p").exists()
+
+
 def test_evaluate_rejects_an_unknown_mode(smoke_dataset, tmp_path):
     result = run(
         "tokf-evaluate", "mode=forever", "policy=pibt",

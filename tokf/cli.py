@@ -172,6 +172,7 @@ def evaluate(cfg: DictConfig) -> None:
 
     _set_threads(cfg.threads)
     execution = OmegaConf.to_container(cfg.execution, resolve=True)
+    planner = OmegaConf.to_container(cfg.rhcr, resolve=True)
     if cfg.get("suite"):
         from tokf.suites import evaluate_suite
 
@@ -182,7 +183,7 @@ def evaluate(cfg: DictConfig) -> None:
             if cfg.get(key):
                 suite[key] = cfg[key]
         name, loaded = open_policy(
-            cfg.policy, execution, cfg.seed, cfg.device, cfg.sampling, cfg.zoo
+            cfg.policy, execution, cfg.seed, cfg.device, cfg.sampling, cfg.zoo, planner
         )
         summary = evaluate_suite(
             name,
@@ -224,6 +225,7 @@ def evaluate(cfg: DictConfig) -> None:
             eval_sampling=cfg.sampling,
             zoo_dir=cfg.zoo,
             execution=execution,
+            planner=planner,
         )
         log.info(
             "%s on %s (lifelong, %d steps): throughput %.3f over %d cases -> %s",
@@ -253,6 +255,7 @@ def evaluate(cfg: DictConfig) -> None:
         zoo_dir=cfg.zoo,
         execution=execution,
         protocol=cfg.protocol,
+        planner=planner,
     )
     flowtime = summary["flowtime_increase"]
     log.info(

@@ -107,6 +107,47 @@ def test_corridor_needs_an_order():
     assert 5 in set(plan.paths[0]) | set(plan.paths[1])  # someone used the pocket
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_with_known_goals_paths_go_on_to_the_next_goals_conflict_free(seed):
+    grid, instance = random_case(seed, size=12, agents=20)
+    solver = WindowedSolver(grid.obstacles)
+    starts, goals = solver.cells(instance.starts), solver.cells(instance.goals)
+    rng = np.random.default_rng(seed)
+    free = np.flatnonzero(~grid.obstacles.ravel())
+    upcoming = [rng.choice(free, 3, replace=False).tolist() for _ in starts]
+    window = 8
+    plan = solver.solve(starts, goals, window, 10.0, upcoming)
+    assert plan.solved
+    assert_window_valid(solver, plan.paths, window)
+    assert not window_conflicts(plan.paths, window)
+    went_on = 0
+    for path, goal, later in zip(plan.paths, goals, upcoming):
+        # Its goals in order, each leg ending where the next begins; the path ends at the last.
+        at, reached = 0, []
+        for cell in [goal, *later]:
+            if cell not in path[at:]:
+                break
+            at = path.index(cell, at)
+            reached.append(at)
+        assert reached and reached[-1] == len(path) - 1
+        if reached[0] < window:
+            went_on += len(reached) > 1  # arrived inside the window: it goes on
+    assert went_on > 0
+
+
+def test_a_robot_with_a_known_next_goal_does_not_settle_on_its_goal():
+    """A one-row corridor: robot 0 (cell 0, goal 3) follows robot 1 (cell 2, goal 4). Told
+    nothing more it settles on 3 for the window; told its next goal (1), it turns back."""
+    grid = GridMap(parse_rows(["....."]))
+    solver = WindowedSolver(grid.obstacles)
+    stop = solver.solve([0, 2], [3, 4], window=6, time_limit=10.0)
+    on = solver.solve([0, 2], [3, 4], window=6, time_limit=10.0, upcoming=[[1], [0]])
+    assert stop.solved and on.solved
+    assert stop.paths[0][-1] == 3  # without its next goal it settles on 3
+    assert 1 in on.paths[0][on.paths[0].index(3) :]  # with it, it turns back towards 1
+    assert_window_valid(solver, on.paths, 6)
+
+
 def test_plan_one_keeps_off_the_reservations():
     obstacles = np.zeros((5, 5), dtype=bool)
     solver = WindowedSolver(obstacles)

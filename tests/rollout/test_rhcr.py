@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from tokf.expert import solve
+from tokf.rollout.lifelong import lifelong_rollout
 from tokf.rollout.rhcr import RhcrConfig, RhcrPolicy
 from tokf.rollout.rollout import rollout
 from tokf.world import GridMap, Instance, joint_move_conflicts, sample_instance
@@ -81,6 +82,32 @@ def test_a_robot_given_a_new_goal_gets_a_plan_to_it():
     # Planned at once, alone (no replan before step 10): there in its BFS distance.
     assert here[0].tolist() == [5, 3]
     assert policy.fitted == 1 and len(policy.replans) == 1
+
+
+def test_with_the_tasks_known_a_robot_goes_through_its_goal_on_its_plan():
+    """The lifelong rollout hands RHCR the task stream: one plan covers two goals (no replan,
+    nothing fitted in between), each reached in its BFS distance."""
+    obstacles = np.zeros((8, 8), dtype=bool)
+    starts = np.array([[[0, 0]]])
+    tasks = TaskStream.from_sequences([[[[0, 3], [5, 3], [5, 0]]]])
+    policy = RhcrPolicy(RhcrConfig(window=10, horizon=10))
+    (outcome,) = lifelong_rollout(policy, obstacles[None], starts, tasks, max_steps=10)
+    assert [t for t, *_ in outcome.goals[0].tolist()] == [0, 3, 8]  # given at 0, 3 and 8
+    assert len(policy.replans) == 1 and policy.fitted == 0
+    unknown = RhcrPolicy(RhcrConfig(window=10, horizon=10, known_goals=0))
+    (alone,) = lifelong_rollout(unknown, obstacles[None], starts, tasks, max_steps=10)
+    assert np.array_equal(alone.paths, outcome.paths) and unknown.fitted == 2
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_with_the_tasks_known_lifelong_moves_are_valid_and_follow_the_plan(seed):
+    obstacles, starts, goals = case(seed)
+    tasks = TaskStream.generated(obstacles[None], goals[None], seed=seed)
+    policy = RhcrPolicy(RhcrConfig(window=6, horizon=3))
+    (outcome,) = lifelong_rollout(policy, obstacles[None], starts[None], tasks, max_steps=30)
+    assert outcome.goals_reached.sum() > 0  # lifelong_rollout checks every joint move
+    assert all(replan.solved for replan in policy.replans)
+    assert outcome.shielded_moves == 0  # every robot on its plan
 
 
 def test_without_plan_new_goals_the_robot_waits_for_the_next_replan():

@@ -110,6 +110,26 @@ def test_a_batch_of_streams_equals_each_case_alone() -> None:
             assert (stream.goals[0] == batch.goals[b]).all()
 
 
+@pytest.mark.parametrize("kind", ["given", "generated"])
+def test_upcoming_goals_are_the_ones_update_gives_and_do_not_advance_the_stream(kind) -> None:
+    obstacles = np.stack([GridMap.from_rows(MAP).obstacles] * 2)
+    first = np.array([[[0, 0], [5, 7], [1, 1]], [[0, 7], [2, 3], [4, 0]]])
+    if kind == "given":
+        rng = np.random.default_rng(0)
+        tasks = TaskStream.from_sequences(rng.integers(0, 2, (2, 3, 3, 2)))
+    else:
+        tasks = TaskStream.generated(obstacles, first, seed=[3, 4])
+    tasks.reset()
+    announced = tasks.upcoming(1, 5)
+    assert announced.shape == (3, 5, 2)
+    assert np.array_equal(tasks.upcoming(1, 5), announced)  # asking twice changes nothing
+    given = []
+    for _ in range(5):
+        tasks.update(tasks.goals.copy())  # every robot arrives
+        given.append(tasks.goals[1].copy())
+    assert np.array_equal(np.stack(given, 1), announced)
+
+
 def test_a_robot_alone_in_its_component_gets_a_clear_error() -> None:
     obstacles = GridMap.from_rows(".#.\n##.\n...").obstacles
     tasks = TaskStream.generated(obstacles, np.array([[[0, 0]]]))

@@ -7,7 +7,10 @@ replan) is :mod:`tokf.rollout.rhcr`.
 
 Within the window the rules are SPEC §1's with the goal-staying rule cut at the window: a robot
 whose path ends stays on its last cell (its goal) until the window ends, so the others keep off
-it; from the window on, nobody reserves anything. A path's cost is its last arrival at the goal
+it; from the window on, nobody reserves anything. A robot whose next goals are known (lifelong
+tasks known in advance, ``upcoming``; as RHCR plans with each robot's goal sequence) does not
+stop at its goal: its path goes on to the next goals, one leg after another, until it leaves
+the window, and only its last goal holds it. A path's cost is its last arrival at the goal
 (``len(path) - 1``): inside the window that is the usual MAPF cost, and when a robot cannot
 settle within the window it is the window's end plus its BFS distance from where the window
 leaves it.
@@ -128,7 +131,13 @@ def _conflict(first: Path, second: Path, window: int) -> bool:
 class _Space(SearchSpace):
     """The solver's map with one replan's robots, as :func:`space_time_astar` reads it."""
 
-    def __init__(self, solver: WindowedSolver, starts: list[int], goals: list[int]) -> None:
+    def __init__(
+        self,
+        solver: WindowedSolver,
+        starts: list[int],
+        goals: list[int],
+        upcoming: Sequence[Sequence[int]] | None = None,
+    ) -> None:
         # The map's parts are the solver's (compiled once per map); the robots are this
         # replan's, so SearchSpace's own constructor (an Instance's, distinct goals) is skipped.
         self.height, self.width = solver.height, solver.width
@@ -137,6 +146,8 @@ class _Space(SearchSpace):
         self.starts, self.goals = starts, goals
         self.heuristics = [solver.distances(goal) for goal in goals]
         self.num_agents = len(starts)
+        # Each robot's goals after its goal, in order (none: it stops at its goal).
+        self.upcoming = [tuple(int(cell) for cell in cells) for cells in upcoming or []]
 
 
 class WindowedSolver:
@@ -183,10 +194,16 @@ class WindowedSolver:
         return field
 
     def solve(
-        self, starts: Sequence[int], goals: Sequence[int], window: int, time_limit: float
+        self,
+        starts: Sequence[int],
+        goals: Sequence[int],
+        window: int,
+        time_limit: float,
+        upcoming: Sequence[Sequence[int]] | None = None,
     ) -> WindowedPlan:
         """A windowed plan for robots at ``starts`` (distinct cells) towards ``goals``, within
-        ``time_limit`` seconds of wall clock.
+        ``time_limit`` seconds of wall clock; ``upcoming[i]``, where given, robot ``i``'s goals
+        after its goal (its path goes on to them inside the window: module docstring).
 
         When PBS finds no conflict-free node in time (or runs out of nodes), the plan keeps,
         from the node with the fewest conflicts, the robots in priority order whose paths meet
@@ -199,8 +216,9 @@ class WindowedSolver:
         starts, goals = [int(cell) for cell in starts], [int(cell) for cell in goals]
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
-        self._fields = {goal: self._fields[goal] for goal in set(goals) if goal in self._fields}
-        space = _Space(self, starts, goals)
+        wanted = set(goals).union(*(upcoming or []))
+        self._fields = {goal: self._fields[goal] for goal in wanted if goal in self._fields}
+        space = _Space(self, starts, goals, upcoming)
         calls = self.low_level_calls
         nodes = 0
         node: _Node | None = None
@@ -252,11 +270,19 @@ class WindowedSolver:
             runtime_s=time.perf_counter() - started,
         )
 
-    def plan_one(self, start: int, goal: int, reserved: Sequence[Path], window: int) -> Path | None:
-        """A path from ``start`` to ``goal`` that meets none of the ``reserved`` paths (each
-        from ``t = 0``, now) at times ``1 .. window``; ``None`` if there is none. How a robot
-        given a new goal between replans is fitted in under the others' plans."""
-        space = _Space(self, [int(start)], [int(goal)])
+    def plan_one(
+        self,
+        start: int,
+        goal: int,
+        reserved: Sequence[Path],
+        window: int,
+        upcoming: Sequence[int] = (),
+    ) -> Path | None:
+        """A path from ``start`` to ``goal`` (and on to the ``upcoming`` goals) that meets
+        none of the ``reserved`` paths (each from ``t = 0``, now) at times ``1 .. window``;
+        ``None`` if there is none. How a robot given a new goal between replans is fitted in
+        under the others' plans."""
+        space = _Space(self, [int(start)], [int(goal)], [upcoming])
         return self._low(space, 0, list(reserved), [], window)
 
     # -- PBS ---------------------------------------------------------------------------------
@@ -346,10 +372,60 @@ class WindowedSolver:
         window: int,
     ) -> Path | None:
         """Space-time A* for ``agent``: ``reserved`` are hard (constraints up to ``window``),
-        ``others`` soft (fewer conflicts with them break ties among equal costs)."""
+        ``others`` soft (fewer conflicts with them break ties among equal costs). With upcoming
+        goals, its goals up to the first that the robot alone could not reach within the window,
+        one leg after another (each the shortest from where the last one arrived): the number of
+        legs is fixed before the search, so that the path's cost (its arrival at the last) is
+        comparable across PBS's nodes; where a later leg finds no path, the robot stops at its
+        goal."""
         self.low_level_calls += 1
         start, goal = space.starts[agent], space.goals[agent]
-        if space.heuristics[agent][start] < 0:
+        chain = [goal]
+        alone = space.heuristics[agent][start]  # its arrival at chain[-1], the others ignored
+        for cell in space.upcoming[agent] if space.upcoming else ():
+            if alone < 0 or alone >= window:
+                break
+            step = self.distances(cell)[chain[-1]]
+            if step < 0:
+                break
+            alone += step
+            chain.append(cell)
+        path = (start,)
+        for index, leg_goal in enumerate(chain):
+            t0 = len(path) - 1
+            final = index == len(chain) - 1
+            leg = self._leg(
+                path[-1],
+                leg_goal,
+                [other[t0:] if t0 < len(other) else other[-1:] for other in reserved],
+                [other[t0:] if t0 < len(other) else other[-1:] for other in others],
+                max(window - t0, 0),
+                settle=final,
+            )
+            if leg is None:
+                break
+            path = path + leg[1:]
+            if final:
+                return path
+        if len(chain) == 1:
+            return None
+        # A leg found no path: the robot stops at its (first) goal after all.
+        return self._leg(start, goal, reserved, others, window, settle=True)
+
+    def _leg(
+        self,
+        start: int,
+        goal: int,
+        reserved: list[Path],
+        others: list[Path],
+        window: int,
+        settle: bool,
+    ) -> Path | None:
+        """One leg of :meth:`_low` from ``start`` (now, ``t = 0``) to ``goal``; ``settle``: the
+        robot stays on ``goal`` after it (it arrives for good only once the reserved paths have
+        left the cell), else it only passes through."""
+        space = _Space(self, [start], [goal])
+        if space.heuristics[0][start] < 0:
             return None
         n = self.num_cells
         table = ConstraintTable(None, goal, n)
@@ -358,7 +434,7 @@ class WindowedSolver:
             for t in range(1, window + 1):
                 cell = path[t] if t <= last else path[last]
                 table.vertex.add(t * n + cell)
-                if cell == goal and t + 1 > table.min_end:
+                if settle and cell == goal and t + 1 > table.min_end:
                     table.min_end = t + 1  # it may settle on its goal only after the others
                 if t <= last and path[t - 1] != cell:
                     table.edge.add((t * n + cell) * n + path[t - 1])  # no swap with it
@@ -374,7 +450,7 @@ class WindowedSolver:
                     key = (t * n + path[t - 1]) * n + path[t]
                     cat.edge[key] = cat.edge.get(key, 0) + 1
         cat.horizon = window + 1
-        return space_time_astar(space, agent, table, cat).path
+        return space_time_astar(space, 0, table, cat).path
 
 
 def _cost(paths: Sequence[Path]) -> int:

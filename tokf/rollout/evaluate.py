@@ -450,10 +450,12 @@ def open_policy(
     device: str = "cpu",
     eval_sampling: str | None = None,
     zoo_dir: str | Path | None = None,
+    planner: Mapping | None = None,
 ):
     """``(name, policy)``: :func:`tokf.rollout.policy.load_policy` with the evaluation's
     ``seed`` as the execution's (sampling and PIBT's tie-breaks follow it); ``None`` for the
-    expert, whose plans the evaluation primes with the cases' references."""
+    expert, whose plans the evaluation primes with the cases' references. ``planner``:
+    ``policy=rhcr``'s settings (``None`` values: the default's); the name then says them."""
     from tokf.rollout.policy import BUILTIN_POLICIES, PLANNERS, load_policy, policy_path
 
     if zoo_dir is not None and policy not in BUILTIN_POLICIES:
@@ -464,7 +466,8 @@ def open_policy(
     changes = Execution.changes(execution)
     if policy not in PLANNERS:
         changes["seed"] = seed
-    return policy, load_policy(policy, changes, device, eval_sampling)
+    loaded = load_policy(policy, changes, device, eval_sampling, planner=planner)
+    return (loaded.name if policy == "rhcr" else policy), loaded
 
 
 def evaluate_policy(
@@ -483,6 +486,7 @@ def evaluate_policy(
     zoo_dir: str | Path | None = None,
     execution: Execution | Mapping | str | None = None,
     protocol: str = "tokf",
+    planner: Mapping | None = None,
 ) -> dict:
     """``tokf-evaluate``: load the policy and the cases, roll out, check, write.
 
@@ -492,11 +496,14 @@ def evaluate_policy(
     ``protocol``: ``tokf`` (SPEC §5) or ``li`` (latched success, Li's horizon).
     ``expert_fallback``: the solver tried on ``.scen`` instances the expert gives up on (e.g.
     ``lacam`` for hundreds of robots; its plans then set the horizon and the reference).
+    ``planner``: ``policy=rhcr``'s settings.
     """
     if not instances:
         raise ValueError("instances= is required (a split folder or a .scen glob), or suite=")
     # Load the policy first: a bad name or checkpoint fails before any expert work.
-    policy, loaded = open_policy(policy, execution, seed, device, eval_sampling, zoo_dir)
+    policy, loaded = open_policy(
+        policy, execution, seed, device, eval_sampling, zoo_dir, planner
+    )
     resident_memory_mb(reset_peak=True)
     cases = load_cases(
         instances, num_agents, expert_solver, expert_time_limit, progress, protocol, expert_fallback

@@ -80,7 +80,9 @@ def lifelong_rollout(
 
     ``obstacles`` ``B x H x W`` (or one ``H x W`` map), ``starts`` ``B x N x 2``, ``tasks``
     the robots' goals (restarted here). ``policy`` is any with ``reset(obstacles, goals)`` and
-    ``act(positions, goals)``; ``seed`` the world shield's tie-breaks. Every joint move is
+    ``act(positions, goals)``; ``seed`` the world shield's tie-breaks. A policy with
+    ``know_tasks(tasks)`` (a centralized planner that plans with the robots' task sequences,
+    as the benchmark's RHCR does) is handed the stream after ``reset``. Every joint move is
     checked against SPEC §1 (a broken rule is a ``RuntimeError``: a bug, not a result).
     """
     starts = np.asarray(starts, dtype=np.int64)
@@ -93,6 +95,9 @@ def lifelong_rollout(
     reached = np.zeros((batch, num_agents), dtype=np.int64)
     policy_overridden = np.zeros((batch, num_agents), dtype=np.int64)
     policy.reset(simulator.obstacles, goals)
+    know_tasks = getattr(policy, "know_tasks", None)
+    if know_tasks is not None:  # a centralized planner that knows the tasks in advance (RHCR)
+        know_tasks(tasks)
     started = time.perf_counter()
     for t in tqdm(range(max_steps), disable=not progress, desc="lifelong", leave=False):
         actions = policy.act(simulator.positions, tasks.goals)
@@ -329,16 +334,18 @@ def evaluate_lifelong(
     eval_sampling: str | None = None,
     zoo_dir: str | Path | None = None,
     execution: Mapping | str | None = None,
+    planner: Mapping | None = None,
 ) -> dict:
     """``tokf-evaluate mode=lifelong``: load the policy and the cases (module docstring), roll
-    out for ``max_steps`` steps each, write the three files; returns the summary."""
+    out for ``max_steps`` steps each, write the three files; returns the summary. ``planner``:
+    ``policy=rhcr``'s settings."""
     from tokf.rollout.evaluate import execution_columns, open_policy, resident_memory_mb
 
     if not instances:
         raise ValueError("instances= is required (a split folder or a .scen glob)")
     if max_steps < 1:
         raise ValueError(f"max_steps must be >= 1, got {max_steps}")
-    name, loaded = open_policy(policy, execution, seed, device, eval_sampling, zoo_dir)
+    name, loaded = open_policy(policy, execution, seed, device, eval_sampling, zoo_dir, planner)
     if loaded is None:
         raise ValueError(
             "policy=expert replays one plan to fixed goals: for lifelong MAPF, use policy=rhcr"

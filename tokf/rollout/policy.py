@@ -213,6 +213,7 @@ def load_policy(
     device: str = "cpu",
     eval_sampling: str | None = None,
     zoo_dir: str | Path | None = None,
+    planner: Mapping | None = None,
 ) -> LearnedPolicy | ExpertPolicy | OrcaPolicy | PibtPolicy | RhcrPolicy:
     """A ready policy: ``"expert"``, ``"orca"`` (discrete ORCA, :mod:`tokf.rollout.orca`),
     ``"rhcr"`` (centralized, lifelong: windowed PBS, :mod:`tokf.rollout.rhcr`),
@@ -227,12 +228,17 @@ def load_policy(
     ``reset(obstacles, goals)`` / ``act(positions, goals=None)`` take one case or a batch
     (``goals``: the robots' current goals, lifelong use; not the expert's).
     ``eval_sampling`` (``"full"`` or ``"sample"``) overrides how a SAGE-family policy picks
-    neighbours at evaluation.
+    neighbours at evaluation. ``planner`` changes the settings of ``"rhcr"``
+    (:class:`~tokf.rollout.rhcr.RhcrConfig`'s fields, e.g. ``{"window": 15}``; the defaults
+    are the POGEMA benchmark's); no other policy takes any.
     """
     changes = Execution.changes(execution)
     name = str(name_or_path)
     if name in PLANNERS and changes:
         raise ValueError(f"policy={name} has no execution to set (it plans its own moves)")
+    planner = {key: value for key, value in (planner or {}).items() if value is not None}
+    if planner and name != "rhcr":
+        raise ValueError(f"planner settings {sorted(planner)} are policy=rhcr's, not {name}'s")
     if name == "expert":
         return ExpertPolicy()
     if name == "orca":
@@ -242,7 +248,12 @@ def load_policy(
     if name == "rhcr":
         from tokf.rollout.rhcr import RhcrConfig, RhcrPolicy  # NumPy only; imported when asked for
 
-        return RhcrPolicy(RhcrConfig())
+        fields = set(RhcrConfig.__dataclass_fields__)
+        unknown = sorted(set(planner) - fields)
+        if unknown:
+            raise ValueError(f"rhcr has no setting {unknown}: its settings are {sorted(fields)}")
+        config = RhcrConfig(**planner)
+        return RhcrPolicy(config, name=config.name())
     if name in ("pibt", "no_learning"):
         from tokf.rollout.pibt import PibtPolicy
 

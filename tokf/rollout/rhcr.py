@@ -11,10 +11,13 @@ Between replans, a robot whose goal differs from the one it was planned for (``a
 rest of the window, under the other robots' plans (below all of them, as PBS would put a robot
 added last); where no such path exists it keeps its plan (it was conflict-free) until the next
 replan. RHCR as published knows each robot's whole goal sequence in advance, so its windowed
-paths go on to the next goal (POGEMA's RHCR reads ``global_lifelong_targets_xy``); the
-lifelong API reveals a goal on arrival only, and planning the new goal at once is the nearest
-rule that does not leave an arrived robot waiting up to h steps. ``plan_new_goals=False``
-waits for the next replan instead.
+paths go on to the next goals (POGEMA's RHCR reads ``global_lifelong_targets_xy``). So does this
+one where the rollout hands it the task stream (:meth:`RhcrPolicy.know_tasks`: the lifelong
+rollouts and the LMAPF suites do): each robot's path goes on to its next ``known_goals`` goals
+inside the window, and a robot that arrives keeps its plan. Where the tasks are not known (the
+plain ``act(positions, goals)`` API reveals a goal on arrival only), a robot given a new goal
+between replans is planned at once, the nearest rule that does not leave an arrived robot
+waiting up to h steps; ``plan_new_goals=False`` waits for the next replan instead.
 
 Every joint move is decided by PIBT (:func:`tokf.world.pibt.pibt_case`), so every move is
 valid whatever the plan: a planned robot has its planned move as its one candidate (held to
@@ -32,13 +35,14 @@ from __future__ import annotations
 
 import logging
 import sys
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from tokf.expert.rhcr import WindowedSolver, cell_at
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
 from tokf.world.grid import FAR, IDLE, valid_targets
+from tokf.world.lifelong import TaskStream
 from tokf.world.pibt import initial_priorities, pibt_case, update_priorities
 
 log = logging.getLogger(__name__)
@@ -51,14 +55,17 @@ PLANNED = float(1 << 40)
 class RhcrConfig:
     """RHCR's settings: the planning window ``window`` (w), the replanning period ``horizon``
     (h, ``1 <= h <= w``), the wall-clock ``time_limit`` in seconds of one replan, whether a
-    robot given a new goal between replans is planned at once (``plan_new_goals``), and the
-    ``seed`` of the random tie-breaks of unplanned robots and PIBT's priorities. The defaults
-    are the POGEMA benchmark's RHCR (w = 10, h = 5, 10 s)."""
+    robot given a new goal between replans is planned at once (``plan_new_goals``), how many of
+    each robot's next goals its windowed path goes on to where the tasks are known in advance
+    (``known_goals``; 0: it stops at its goal), and the ``seed`` of the random tie-breaks of
+    unplanned robots and PIBT's priorities. The defaults are the POGEMA benchmark's RHCR
+    (w = 10, h = 5, 10 s, goal sequences known)."""
 
     window: int = 10
     horizon: int = 5
     time_limit: float = 10.0
     plan_new_goals: bool = True
+    known_goals: int = 4
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -69,6 +76,19 @@ class RhcrConfig:
             )
         if not self.time_limit > 0:
             raise ValueError(f"rhcr: time_limit must be > 0, got {self.time_limit}")
+        if self.known_goals < 0:
+            raise ValueError(f"rhcr: known_goals must be >= 0, got {self.known_goals}")
+
+    def name(self) -> str:
+        """``rhcr`` with the benchmark's settings, else ``rhcr`` and the settings changed,
+        e.g. ``rhcr-window15``: how results and tables tell the variants apart."""
+        default = RhcrConfig()
+        changed = [
+            f"{key.replace('_', '')}{value:g}"
+            for key, value in asdict(self).items()
+            if value != getattr(default, key)
+        ]
+        return "-".join(["rhcr", *changed])
 
 
 @dataclass
@@ -118,7 +138,14 @@ class RhcrPolicy(BatchAxisPolicy):
         self._rngs = [self._rngs[case] for case in cases.tolist()]
         self.goals, self._arrived = self.goals[cases], self._arrived[cases]
         self._epsilon, self._priorities = self._epsilon[cases], self._priorities[cases]
+        self._task_cases = self._task_cases[cases]
         return True
+
+    def know_tasks(self, tasks: TaskStream) -> None:
+        """Plan with the robots' task sequences (``tasks``, the stream the rollout advances;
+        its cases are this batch's), as RHCR does where the goals are known in advance: call
+        it after :meth:`reset`."""
+        self._tasks = tasks
 
     def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         self.obstacles, self.goals = np.asarray(obstacles, dtype=bool), goals
@@ -132,6 +159,8 @@ class RhcrPolicy(BatchAxisPolicy):
         self._step = 0
         self.replans: list[Replan] = []
         self.fitted = 0
+        self._tasks: TaskStream | None = None
+        self._task_cases = np.arange(len(cells))  # each case's index in the task stream
 
     def _retarget(self, positions: np.ndarray, goals: np.ndarray, changed: np.ndarray) -> None:
         # PIBT's clock counts steps since the robot last stood on its goal: one given a new
@@ -199,7 +228,10 @@ class RhcrPolicy(BatchAxisPolicy):
         config = self.config
         changed, case.retargeted = sorted(case.retargeted), set()
         if case.replan or self._step - case.origin >= config.horizon:
-            plan = case.solver.solve(here, case.goals, config.window, config.time_limit)
+            upcoming = self._upcoming(b)
+            plan = case.solver.solve(
+                here, case.goals, config.window, config.time_limit, upcoming
+            )
             case.paths, case.since = plan.paths, [self._step] * len(here)
             case.origin, case.replan = self._step, False
             self.replans.append(
@@ -226,16 +258,34 @@ class RhcrPolicy(BatchAxisPolicy):
         if not config.plan_new_goals:
             return
         left = case.origin + config.window - self._step  # the rest of the window
+        upcoming = self._upcoming(b) if changed else None
         for agent in changed:
+            path = case.paths[agent]
+            if path is not None and case.goals[agent] in path[self._step - case.since[agent] :]:
+                continue  # planned with its task sequence: its path goes on to this goal
             reserved = [
                 case.paths[other][self._step - case.since[other] :] or case.paths[other][-1:]
                 for other in range(len(here))
                 if other != agent and case.paths[other] is not None
             ]
-            path = case.solver.plan_one(here[agent], case.goals[agent], reserved, left)
+            path = case.solver.plan_one(
+                here[agent],
+                case.goals[agent],
+                reserved,
+                left,
+                upcoming[agent] if upcoming is not None else (),
+            )
             if path is not None:
                 case.paths[agent], case.since[agent] = path, self._step
                 self.fitted += 1
+
+    def _upcoming(self, b: int) -> list[list[int]] | None:
+        """Case ``b``'s robots' next ``known_goals`` goals as flat cells, where the tasks are
+        known (:meth:`know_tasks`); else None."""
+        if self._tasks is None or not self.config.known_goals:
+            return None
+        goals = self._tasks.upcoming(int(self._task_cases[b]), self.config.known_goals)
+        return (goals[..., 0] * self.obstacles.shape[2] + goals[..., 1]).tolist()
 
     def _ranking(self, b: int, case: _Case, agent: int, cell: int) -> list[int]:
         """The robot's five actions by BFS distance of their cells to its goal, ties at random

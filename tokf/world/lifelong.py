@@ -26,6 +26,7 @@ Plain NumPy, batched over ``B`` cases of ``N`` robots like the rest of :mod:`tok
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 
 import numpy as np
@@ -125,6 +126,27 @@ class TaskStream:
         for case, robot in np.argwhere(arrived).tolist():
             self.goals[case, robot] = self._next(case, robot, positions[case, robot])
         return arrived
+
+    def upcoming(self, case: int, count: int) -> np.ndarray:
+        """``N x count x 2``: every robot of ``case``'s next ``count`` goals after its current
+        one, the ones :meth:`update` will give it, in order; the stream does not advance. For a
+        centralized planner that knows the tasks in advance (RHCR as the POGEMA benchmark runs
+        it, reading POGEMA's ``global_lifelong_targets_xy``); a decentralized robot does not."""
+        out = np.zeros((self.goals.shape[1], count, 2), dtype=np.int64)
+        for robot in range(self.goals.shape[1]):
+            if not self.generative:
+                goals = self.sequences[case][robot]
+                index = self._index[case, robot] + 1 + np.arange(count)
+                out[robot] = goals[index % len(goals)]
+                continue
+            # A robot's next goal is drawn where it arrives, on its goal: replay its own
+            # stream's draws on a copy, goal after goal.
+            rng, here = self._rngs[case][robot], self.goals[case, robot]
+            self._rngs[case][robot] = copy.deepcopy(rng)
+            for k in range(count):
+                here = out[robot, k] = self._next(case, robot, here)
+            self._rngs[case][robot] = rng
+        return out
 
     def _next(self, case: int, robot: int, position: np.ndarray) -> np.ndarray:
         if not self.generative:

@@ -42,6 +42,7 @@ from tokf.suites.pogema.process import TO_POGEMA, PogemaProcess
 from tokf.suites.pogema.suite import PogemaSuite
 from tokf.suites.pogema.tables import comparison_rows, write_tables
 from tokf.world import check_paths, shield
+from tokf.world.lifelong import TaskStream
 
 log = logging.getLogger(__name__)
 
@@ -120,6 +121,12 @@ def run_lifelong_team(
     batch, num_agents = targets.shape[:2]
     limit = int(episodes[0]["grid_config"].get("max_episode_steps", 64))
     policy.reset(obstacles, targets)
+    # The announced sequences as a task stream, advanced as POGEMA advances them (checked
+    # below), for a planner that knows the tasks in advance (the benchmark's RHCR).
+    tasks = TaskStream.from_sequences(sequences)
+    know_tasks = getattr(policy, "know_tasks", None)
+    if know_tasks is not None:
+        know_tasks(tasks)
     rng = np.random.default_rng(seed)
     history = [positions]
     given = [[[(0, *goal)] for goal in case.tolist()] for case in targets]
@@ -153,6 +160,7 @@ def run_lifelong_team(
                 f"{robot}: POGEMA {what} (it does not play the sequences it announced)"
             )
         reached += arrived
+        tasks.update(moved)
         for case, robot in np.argwhere(arrived).tolist():
             given[case][robot].append((t + 1, *new_targets[case, robot].tolist()))
         positions, targets = moved, new_targets
@@ -188,7 +196,6 @@ def replay_lifelong_team(
     as :func:`~tokf.suites.pogema.episodes.pogema_episodes` keeps them) through
     :func:`tokf.rollout.lifelong.lifelong_rollout`."""
     from tokf.rollout.lifelong import lifelong_rollout
-    from tokf.world.lifelong import TaskStream
 
     maps, obstacles, starts, _ = episode_arrays(states, episodes)
     limit = int(episodes[0]["grid_config"].get("max_episode_steps", 64))
