@@ -11,3 +11,4 @@ hold_goal: null         # true: a robot on its goal ranks staying first
 give_way: null          # true (pibt): a pushed robot tries every other cell before its pusher's goal
 swap: null              # true (pibt): robots that must pass in a corridor back up to a junction
 make_way: null          # true (with swap): a pushed robot steps out of its pusher's way
+distance_weight: null  # w >= 0: rank by log-probability minus w x each move's BFS distance to the goal

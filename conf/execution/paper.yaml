@@ -11,3 +11,4 @@ hold_goal: false
 give_way: false
 swap: false
 make_way: false
+distance_weight: 0.0

@@ -133,6 +133,8 @@ def test_bad_execution_settings_name_the_problem() -> None:
             Execution(shield="naive", **{option: True})
     with pytest.raises(ValueError, match="make_way is an option of swap"):
         Execution(shield="pibt", make_way=True)
+    with pytest.raises(ValueError, match="distance_weight"):
+        Execution(distance_weight=-1)
 
 
 class Oscillate(ScoredPolicy):
@@ -203,6 +205,24 @@ def test_until_goal_a_robot_found_looping_keeps_the_greedy_ranking_till_home() -
     assert arrival[False] > arrival[True]  # stepping back to its own ranking, it loops again
     with pytest.raises(ValueError, match="stuck_until_goal is an option of stuck_steps"):
         Execution(shield="pibt", stuck_until_goal=True)
+
+
+def test_the_distance_weight_trades_the_policys_preference_against_the_distance() -> None:
+    """A robot at (4, 4), goal (0, 4): up leads one step closer, right one step further. The
+    policy prefers right by a log-probability margin of 2: ranked first while 2 w < 2, overruled
+    beyond; with a large w every robot heads home, whatever the scores."""
+    obstacles = np.zeros((1, 9, 9), dtype=bool)
+    starts, goals = np.array([[[4, 4]]]), np.array([[[0, 4]]])
+    scores = [0.0, 0.0, 0.0, 2.0, 0.0]  # up, left, down, right, idle
+    for weight, first in ((0.0, 3), (0.5, 3), (1.5, 0), (50.0, 0)):
+        policy = FixedScores(scores, Execution(shield="pibt", distance_weight=weight))
+        policy.reset(obstacles, goals)
+        assert policy.act(starts).tolist() == [[first]], weight
+    obstacles, starts, goals = random_cases(3, num_agents=8, size=10)
+    policy = FixedScores([0.0, 0.0, 0.0, 0.0, 5.0], Execution(shield="pibt", distance_weight=50))
+    outcomes = rollout(policy, obstacles, starts, goals, np.full(3, 60))
+    assert all(outcome.success for outcome in outcomes)  # idle preferred, yet they go home
+    assert "distance x50" in Execution(shield="pibt", distance_weight=50).label()
 
 
 def test_hold_goal_keeps_a_robot_home_unless_pushed() -> None:

@@ -27,6 +27,12 @@ way to word it. The settings:
   each robot's BFS distance to its goal (the static map, as ``obs.cost_to_go`` does).
 - ``make_way`` (with ``swap``): a pushed robot steps out of its pusher's way first (every other
   cell before those that bring the pusher closer to its goal).
+- ``distance_weight`` (w >= 0): the policy's scores become its log-probabilities minus ``w``
+  times each move's BFS distance to the robot's goal, before anything else reads them (CS-PIBT's
+  heuristic bias, Veerapaneni et al., ICAPS 2024): a move one step further from the goal must
+  be ``e^w`` times likelier to be ranked above a closer one. 0: the scores alone; large: the
+  distances rank and the policy breaks their ties. The robot's own distance field, as the
+  cost-to-go channel reads it: the decision stays decentralized.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``. In
@@ -46,7 +52,7 @@ import yaml
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
 from tokf.world.fields import GoalFields
-from tokf.world.grid import ACTIONS, IDLE, valid_targets
+from tokf.world.grid import ACTIONS, FAR, IDLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
@@ -70,6 +76,7 @@ class Execution:
     give_way: bool = False
     swap: bool = False
     make_way: bool = False
+    distance_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -99,6 +106,8 @@ class Execution:
             raise ValueError(
                 f"give_way and swap are options of shield='pibt', got shield={self.shield!r}"
             )
+        if not self.distance_weight >= 0:
+            raise ValueError(f"distance_weight must be >= 0, got {self.distance_weight}")
         if self.make_way and not self.swap:
             raise ValueError("make_way is an option of swap (it reads its distances): set swap")
 
@@ -131,6 +140,8 @@ class Execution:
             "make_way": "make way",
         }
         parts += [words for key, words in flags.items() if getattr(self, key)]
+        if self.distance_weight:
+            parts.append(f"distance x{self.distance_weight:g}")
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -228,7 +239,8 @@ class ScoredPolicy(BatchAxisPolicy):
         self.obstacles, self.goals = obstacles, goals
         # One store of distance fields for every reader (the subclass's scores, swap's guides,
         # the greedy ranking of looping robots): made once an episode, renewed for new goals.
-        needed = self.execution.swap or self.execution.greedy_when_stuck
+        execution = self.execution
+        needed = execution.swap or execution.greedy_when_stuck or execution.distance_weight > 0
         pad = self._field_pad()
         if pad is not None or needed:
             self.fields = GoalFields(obstacles, goals, pad=max(pad or 0, 1))
@@ -287,6 +299,15 @@ class ScoredPolicy(BatchAxisPolicy):
         reachable = valid_targets(self.obstacles, positions) & (distance >= 0)
         return np.where(reachable, -(distance + 0.5 * ties), -np.inf)
 
+    def _distance_biased(self, scores: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """``B x N x 5``: the scores' log-softmax minus ``distance_weight`` times each move's
+        BFS distance to the robot's goal (moves off the map or into obstacles far off)."""
+        target = positions[..., None, :] + ACTIONS  # at most one cell off the map: pad >= 1
+        distance = self.fields.at(target[..., 0], target[..., 1], far=FAR)
+        shifted = scores - scores.max(-1, keepdims=True)
+        log_probs = shifted - np.log(np.exp(shifted).sum(-1, keepdims=True))
+        return log_probs - self.execution.distance_weight * distance
+
     def keep(self, cases: np.ndarray) -> bool:
         cases = np.asarray(cases, dtype=np.int64)
         self.obstacles, self.goals = self.obstacles[cases], self.goals[cases]
@@ -311,6 +332,8 @@ class ScoredPolicy(BatchAxisPolicy):
     def _act(self, positions: np.ndarray) -> np.ndarray:
         scores = np.asarray(self._scores(positions), dtype=np.float64)
         execution = self.execution
+        if execution.distance_weight:
+            scores = self._distance_biased(scores, positions)
         sampling = execution.action_selection == "sample"
         stuck = self._stuck(positions) if execution.stuck_steps else None
         greedy = execution.greedy_when_stuck
