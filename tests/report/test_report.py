@@ -258,6 +258,19 @@ def test_lifelong_suites_are_tabled_and_plotted_by_throughput(eval_dir, tmp_path
     assert table.index.tolist() == ["PIBT (greedy, nothing learned) · argmax, pibt", "RHCR"]
     assert table.loc["RHCR", "16"] == 1.25
     assert (out / "pogema_lmapf_random_throughput.png").is_file()
+    # A run in tokf's world on the same episodes is tabled too, marked as such.
+    replay = eval_dir / "pogema_lmapf_random" / "rhcr-tokf"
+    replay.mkdir()
+    pd.DataFrame(
+        [{"method": "rhcr", "num_agents": 8, "episodes": 2, "throughput": 0.63},
+         {"method": "RHCR", "num_agents": 8, "episodes": 2, "throughput": 0.62}]
+    ).to_csv(replay / "suite.csv", index=False)  # fmt: skip
+    (replay / "summary.json").write_text(json.dumps({"simulator": "tokf", "mode": "lifelong"}))
+    build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out)
+    table = pd.read_csv(out / "pogema_lmapf_random_throughput.csv", index_col=0)
+    assert table.index.tolist() == [
+        "PIBT (greedy, nothing learned) · argmax, pibt", "rhcr · tokf world", "RHCR"
+    ]
 
 
 def test_pogema_selection_runs_are_tabled_apart(eval_dir, tmp_path):

@@ -690,11 +690,15 @@ def scale_section(inputs: Inputs) -> Section | None:
 SUITE_METHOD = re.compile(r"(?P<name>\S+) \((?P<execution>.+)\)")  # "pibt (argmax, pibt)"
 
 
+TOKF_WORLD = " · tokf world"  # a lifelong suite's run in tokf's world on POGEMA's episodes
+
+
 def suite_row_label(method: str) -> str:
-    """A suite table's ``<policy> (<execution>)`` named as every table names it; the
-    published rows as they are."""
-    match = SUITE_METHOD.fullmatch(method)
-    return results.method_label(match["name"], match["execution"]) if match else method
+    """A suite table's ``<policy> (<execution>)`` named as every table names it (and
+    :data:`TOKF_WORLD` kept); the published rows as they are."""
+    world = TOKF_WORLD if method.endswith(TOKF_WORLD) else ""
+    match = SUITE_METHOD.fullmatch(method.removesuffix(TOKF_WORLD))
+    return results.method_label(match["name"], match["execution"]) + world if match else method
 
 
 def _simulator(summary: Path) -> str:
@@ -704,22 +708,33 @@ def _simulator(summary: Path) -> str:
     return json.loads(summary.read_text()).get("simulator", "pogema")
 
 
-def _suite_rows(suite_dir: Path, keep) -> pd.DataFrame | None:
+def _suite_rows(suite_dir: Path, keep, mark_tokf_world: bool = False) -> pd.DataFrame | None:
     """The ``suite.csv`` rows of a suite folder's runs that ``keep`` keeps, a row per
-    (method, team size): ours first, the published rows after."""
-    frames = [pd.read_csv(path) for path in sorted(suite_dir.glob("*/suite.csv")) if keep(path)]
+    (method, team size): ours first, the published rows after; ``mark_tokf_world``: our rows
+    of runs in tokf's world named with :data:`TOKF_WORLD`."""
+    frames = []
+    for path in sorted(suite_dir.glob("*/suite.csv")):
+        if not keep(path):
+            continue
+        frame = pd.read_csv(path)
+        if mark_tokf_world and not _inside_pogema(path):
+            ours = ~frame["method"].isin(PUBLISHED_SUITE_ROWS)
+            frame.loc[ours, "method"] = frame.loc[ours, "method"] + TOKF_WORLD
+        frames.append(frame)
     if not frames:
         return None
     return pd.concat(frames).drop_duplicates(subset=["method", "num_agents"])
 
 
-def _suite_tables(suite_dirs: list[Path], stem: str, keep) -> tuple[list[str], dict[str, str]]:
+def _suite_tables(
+    suite_dirs: list[Path], stem: str, keep, mark_tokf_world: bool = False
+) -> tuple[list[str], dict[str, str]]:
     """A table per POGEMA suite folder and measure (a row per method, a column per team size):
     CSR and the sums of costs (MAPF), or throughput (lifelong); ours first, the published rows
     after."""
     tables, files = [], {}
     for suite_dir in suite_dirs:
-        rows = _suite_rows(suite_dir, keep)
+        rows = _suite_rows(suite_dir, keep, mark_tokf_world)
         if rows is None:
             continue
         lifelong = "throughput" in rows.columns
@@ -742,6 +757,10 @@ def _inside_pogema(path: Path) -> bool:
     return _simulator(path.with_name("summary.json")) == "pogema"
 
 
+def _every_run(path: Path) -> bool:
+    return True
+
+
 def pogema_section(inputs: Inputs) -> Section | None:
     """Every POGEMA MAPF suite evaluated under ``eval_dir``: CSR and SoC per team size, beside
     the published rows of the same episodes. Runs in tokf's world (``suite.simulator=tokf``,
@@ -762,15 +781,16 @@ def pogema_section(inputs: Inputs) -> Section | None:
 
 
 def lifelong_section(inputs: Inputs) -> Section | None:
-    """POGEMA's lifelong track (``suite=pogema_lmapf_*``, inside POGEMA): throughput per team
-    size, a table and a figure per suite, beside the published rows of the same episodes."""
+    """POGEMA's lifelong track (``suite=pogema_lmapf_*``, inside POGEMA, or in tokf's world on
+    the same episodes, marked :data:`TOKF_WORLD`): throughput per team size, a table and a
+    figure per suite, beside the published rows of the same episodes."""
     suite_dirs = sorted(Path(inputs.eval_dir).glob(LIFELONG_SUITES))
-    tables, files = _suite_tables(suite_dirs, "", _inside_pogema)
+    tables, files = _suite_tables(suite_dirs, "", _every_run, mark_tokf_world=True)
     if not tables:
         return None
     section_figures = {}
     for suite_dir in suite_dirs:
-        rows = _suite_rows(suite_dir, _inside_pogema)
+        rows = _suite_rows(suite_dir, _every_run, mark_tokf_world=True)
         if rows is None:
             continue
         ours = [m for m in dict.fromkeys(rows["method"]) if m not in PUBLISHED_SUITE_ROWS]
@@ -790,7 +810,9 @@ def lifelong_section(inputs: Inputs) -> Section | None:
         "## POGEMA lifelong suites (inside POGEMA 1.4.0)\n\n"
         "`tokf-evaluate suite=pogema_lmapf_*`: the LMAPF track's episodes (`on_target='restart'`: "
         "a robot on its target gets the next one at once); throughput = goals reached per "
-        "step, POGEMA's `avg_throughput`, mean over the episodes. RHCR, Follower, MATS-LP, "
+        "step, POGEMA's `avg_throughput`, mean over the episodes. Rows marked *tokf world* ran "
+        "with `suite.simulator=tokf`: the same episodes (POGEMA's starts and target sequences) "
+        "in tokf's lifelong world, which moves as POGEMA does. RHCR, Follower, MATS-LP, "
         "ASwitcher, LSwitcher and MAMBA are the published rows of the same episodes.\n\n"
         + "\n".join(tables),
         files=files,
