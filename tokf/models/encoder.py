@@ -7,9 +7,13 @@ from collections.abc import Sequence
 
 import torch
 from torch import Tensor, nn
+from torch.nn import functional
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 LI_CHANNELS = (3, 32, 32, 64, 64, 128)
+# Robots encoded at a time by the inference network: a chunk's activations stay in the CPU's
+# caches (10,000 robots' first conv output is 128 MB); measured in tokf.bench.lifelong_scale.
+INFERENCE_CHUNK = 1024
 
 
 class LiCNN(nn.Module):
@@ -71,6 +75,7 @@ class LiCNN(nn.Module):
         self.features = nn.Sequential(*layers)
         self.linear = nn.Linear(channels[-1] * side * side, out_dim)
         self.channels_last = False
+        self.chunk: int | None = None  # robots encoded at a time (None: all at once)
 
     def use_channels_last(self) -> LiCNN:
         """Run the convolutions in channels-last layout (faster on CPU with oneDNN); the
@@ -81,8 +86,10 @@ class LiCNN(nn.Module):
 
     def for_inference(self) -> LiCNN:
         """A copy for deciding, not training: every BatchNorm folded into its convolution (its
-        running statistics), channels-last layout; 4-5x faster on CPU, outputs equal to float
-        rounding (about 1e-5)."""
+        running statistics), each convolution computing only the cells its max-pool keeps
+        (an odd side's last row and column are dropped by the pool: 17 % of the work at fov
+        11), channels-last layout, :data:`INFERENCE_CHUNK` robots at a time; 4-5x faster on
+        CPU, outputs equal to float rounding (about 1e-5)."""
         fused = copy.deepcopy(self).eval()
         kept: list[nn.Module] = []
         for layer in fused.features:
@@ -90,12 +97,32 @@ class LiCNN(nn.Module):
                 kept[-1] = fuse_conv_bn_eval(kept[-1], layer)
             else:
                 kept.append(layer)
+        # The side of every layer's input, then, from the Linear back, the side it needs.
+        sides = [self.fov]
+        for layer in kept:
+            sides.append(sides[-1] // 2 if isinstance(layer, nn.MaxPool2d) else sides[-1])
+        needed = sides[-1]
+        for index in reversed(range(len(kept))):
+            layer = kept[index]
+            if isinstance(layer, nn.MaxPool2d):
+                needed *= 2
+            elif isinstance(layer, nn.Conv2d):
+                if needed < sides[index + 1]:
+                    kept[index] = CroppedConv(layer, sides[index], needed)
+                needed = min(needed + 1, sides[index])  # a 3x3 conv reads one cell further
         fused.features = nn.Sequential(*kept)
+        fused.chunk = INFERENCE_CHUNK
         return fused.use_channels_last()
 
     def forward(self, observation: Tensor) -> Tensor:
         leading = observation.shape[:-3]
         x = observation.reshape(-1, *observation.shape[-3:])
+        if self.chunk is not None and len(x) > self.chunk:
+            parts = [self._encode(x[i : i + self.chunk]) for i in range(0, len(x), self.chunk)]
+            return torch.cat(parts).reshape(*leading, self.out_dim)
+        return self._encode(x).reshape(*leading, self.out_dim)
+
+    def _encode(self, x: Tensor) -> Tensor:
         if not x.is_floating_point():
             x = x.float()
         if self.normalize:
@@ -103,4 +130,26 @@ class LiCNN(nn.Module):
         if self.channels_last:
             x = x.contiguous(memory_format=torch.channels_last)
         x = self.features(x).flatten(1)
-        return self.linear(x).reshape(*leading, self.out_dim)
+        return self.linear(x)
+
+
+class CroppedConv(nn.Module):
+    """A ``3x3`` convolution with padding 1 that computes only its output's first ``out_side``
+    rows and columns (what the max-pool after it reads): the same numbers on those cells."""
+
+    def __init__(self, conv: nn.Conv2d, in_side: int, out_side: int) -> None:
+        super().__init__()
+        if conv.kernel_size != (3, 3) or conv.padding != (1, 1) or conv.stride != (1, 1):
+            raise ValueError(f"CroppedConv takes a 3x3 conv with padding 1, got {conv}")
+        self.conv = nn.Conv2d(
+            conv.in_channels, conv.out_channels, 3, padding=0, bias=conv.bias is not None
+        )
+        self.conv.load_state_dict(conv.state_dict())
+        # Output cells 0..out_side-1 read input cells -1..out_side: pad one before, and after
+        # only where out_side reaches the input's last cell.
+        self.after = max(out_side + 1 - in_side, 0)
+        self.keep = min(out_side + 1, in_side)
+
+    def forward(self, x: Tensor) -> Tensor:
+        x = x[..., : self.keep, : self.keep]
+        return self.conv(functional.pad(x, (1, self.after, 1, self.after)))
