@@ -269,7 +269,9 @@ def test_lifelong_suites_are_tabled_and_plotted_by_throughput(eval_dir, tmp_path
     build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out)
     table = pd.read_csv(out / "pogema_lmapf_random_throughput.csv", index_col=0)
     assert table.index.tolist() == [
-        "PIBT (greedy, nothing learned) · argmax, pibt", "rhcr · tokf world", "RHCR"
+        "PIBT (greedy, nothing learned) · argmax, pibt",
+        "tokf's RHCR (windowed PBS, centralized) · tokf world",
+        "RHCR",
     ]
 
 

@@ -697,8 +697,11 @@ def suite_row_label(method: str) -> str:
     """A suite table's ``<policy> (<execution>)`` named as every table names it (and
     :data:`TOKF_WORLD` kept); the published rows as they are."""
     world = TOKF_WORLD if method.endswith(TOKF_WORLD) else ""
-    match = SUITE_METHOD.fullmatch(method.removesuffix(TOKF_WORLD))
-    return results.method_label(match["name"], match["execution"]) + world if match else method
+    base = method.removesuffix(TOKF_WORLD)
+    match = SUITE_METHOD.fullmatch(base)
+    if match:
+        return results.method_label(match["name"], match["execution"]) + world
+    return results.method_label(base) + world  # a planner without an execution (rhcr)
 
 
 def _simulator(summary: Path) -> str:

@@ -35,6 +35,8 @@ METHODS: dict[str, Method] = {
     "expert": Method("Expert (CBS; ECBS beyond its budget)", "reference"),
     "orca": Method("discrete-ORCA", "baseline"),
     "pibt": Method("PIBT (greedy, nothing learned)", "baseline"),
+    # Centralized, lifelong (variants with other settings are named rhcr-<setting><value>).
+    "rhcr": Method("tokf's RHCR (windowed PBS, centralized)", "reference"),
     # PIBT's distances under the best model's execution: what its learned ranking must beat.
     "no_learning": Method("no learning (PIBT's distances, the best model's execution)", "baseline"),
     "cnn_only": Method("CNN-only", "baseline"),
