@@ -25,8 +25,9 @@ pogema: install
 # execution its file carries) plus ORCA, PIBT, no_learning and the expert evaluated on it, each
 # learned planner's counterparts (PIBT under its execution, the network alone), the comparison
 # table, Figs 5-6, learning vs no learning, an animation of the best planner at 40 robots;
-# then lifelong (a robot on its goal gets the next): the best model under plain PIBT (the
-# lifelong execution) and PIBT itself on the 40-robot maps, 128 steps, and an animation.
+# then lifelong (a robot on its goal gets the next): the best model under plain PIBT with its
+# ranking biased by distance (pibt_distance, the lifelong execution) and PIBT itself under the
+# same execution on the 40-robot maps, 128 steps, and an animation.
 BEST := tokf_sage_k3_ctg_mixed
 LIFELONG := mode=lifelong instances=outputs/data/demo/agents_040 max_steps=128 tasks.seed=0
 demo: install
@@ -35,10 +36,11 @@ demo: install
 	$(BIN)/tokf-evaluate --config-dir sweeps --config-name no_learning eval_data=demo
 	$(BIN)/tokf-animate eval_dir=outputs/eval/demo/agents_040/$(BEST) \
 		out_file=outputs/report/animation.gif
-	$(BIN)/tokf-evaluate $(LIFELONG) policy=$(BEST) execution=pibt \
-		out_dir=outputs/eval/demo-lifelong/agents_040/$(BEST)-pibt
-	$(BIN)/tokf-evaluate $(LIFELONG) policy=pibt out_dir=outputs/eval/demo-lifelong/agents_040/pibt
-	$(BIN)/tokf-animate eval_dir=outputs/eval/demo-lifelong/agents_040/$(BEST)-pibt \
+	$(BIN)/tokf-evaluate $(LIFELONG) policy=$(BEST) execution=pibt_distance \
+		out_dir=outputs/eval/demo-lifelong/agents_040/$(BEST)-pibt_distance
+	$(BIN)/tokf-evaluate $(LIFELONG) policy=pibt execution=pibt_distance \
+		out_dir=outputs/eval/demo-lifelong/agents_040/pibt-pibt_distance
+	$(BIN)/tokf-animate eval_dir=outputs/eval/demo-lifelong/agents_040/$(BEST)-pibt_distance \
 		out_file=outputs/report/lifelong.gif
 	$(BIN)/tokf-report agents_data=demo
 

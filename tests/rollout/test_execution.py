@@ -223,6 +223,10 @@ def test_the_distance_weight_trades_the_policys_preference_against_the_distance(
     outcomes = rollout(policy, obstacles, starts, goals, np.full(3, 60))
     assert all(outcome.success for outcome in outcomes)  # idle preferred, yet they go home
     assert "distance x50" in Execution(shield="pibt", distance_weight=50).label()
+    # PIBT's scores are the distances: the bias changes none of its moves.
+    plain = rollout(load_policy("pibt"), obstacles, starts, goals, np.full(3, 60))
+    biased = rollout(load_policy("pibt", "pibt_distance"), obstacles, starts, goals, np.full(3, 60))
+    assert all(np.array_equal(a.paths, b.paths) for a, b in zip(plain, biased))
 
 
 def test_hold_goal_keeps_a_robot_home_unless_pushed() -> None:

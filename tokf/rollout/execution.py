@@ -29,9 +29,10 @@ way to word it. The settings:
   cell before those that bring the pusher closer to its goal).
 - ``distance_weight`` (w >= 0): the policy's scores become its log-probabilities minus ``w``
   times each move's BFS distance to the robot's goal, before anything else reads them (CS-PIBT's
-  heuristic bias, Veerapaneni et al., ICAPS 2024): a move one step further from the goal must
-  be ``e^w`` times likelier to be ranked above a closer one. 0: the scores alone; large: the
-  distances rank and the policy breaks their ties. The robot's own distance field, as the
+  heuristic bias, Veerapaneni et al., ICAPS 2024): each step of distance costs ``w`` of
+  log-probability, so staying must be ``e^w`` times likelier than a step closer to rank above
+  it, a step away ``e^(2w)`` times. 0: the scores alone; large: the distances rank and the
+  policy breaks their ties. The robot's own distance field, as the
   cost-to-go channel reads it: the decision stays decentralized.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
