@@ -12,6 +12,7 @@ import pytest
 from tokf.report.headline import COLUMNS, MEASURED, load_headline
 from tokf.report.report import build_report
 from tokf.rollout.execution import Execution
+from tokf.rollout.policy import PLANNERS
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "docs" / "data"
@@ -102,6 +103,9 @@ def test_committed_headline_commands_run_the_execution_each_row_names():
                 settings[key.removeprefix("execution.")] = {"true": True, "false": False}.get(
                     value, int(value) if value.isdigit() else value
                 )
+        if method in PLANNERS:  # plans its own moves: no execution to name or set
+            assert execution == "" and not settings, command
+            continue
         assert own_execution(method).override(settings).label() == execution, command
 
 
