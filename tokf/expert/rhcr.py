@@ -95,6 +95,11 @@ def cell_at(path: Path, t: int) -> int:
     return path[t] if t < len(path) else path[-1]
 
 
+def path_from(path: Path, t: int) -> Path:
+    """``path`` seen from time ``t`` on (``t`` its new ``0``): its last cell alone after the end."""
+    return path[t:] or path[-1:]
+
+
 def window_conflicts(paths: Sequence[Path], window: int) -> list[tuple[int, int, int]]:
     """Every vertex and swap conflict among ``paths`` at times ``1 .. window``, as
     ``(t, a, b)`` with ``a < b``, earliest first (a robot stays on its last cell)."""
@@ -397,8 +402,8 @@ class WindowedSolver:
             leg = self._leg(
                 path[-1],
                 leg_goal,
-                [other[t0:] if t0 < len(other) else other[-1:] for other in reserved],
-                [other[t0:] if t0 < len(other) else other[-1:] for other in others],
+                [path_from(other, t0) for other in reserved],
+                [path_from(other, t0) for other in others],
                 max(window - t0, 0),
                 settle=final,
             )

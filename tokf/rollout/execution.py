@@ -53,7 +53,7 @@ import yaml
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
 from tokf.world.fields import GoalFields
-from tokf.world.grid import ACTIONS, FAR, IDLE, valid_targets
+from tokf.world.grid import ACTIONS, FAR, IDLE, UNREACHABLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
 
 ACTION_SELECTIONS = ("argmax", "sample")
@@ -295,16 +295,20 @@ class ScoredPolicy(BatchAxisPolicy):
     def _greedy_scores(self, positions: np.ndarray, ties: np.ndarray) -> np.ndarray:
         """``B x N x 5``: minus each move's BFS distance to the robot's goal (``ties`` in [0, 1)
         break equal ones), ``-inf`` for moves into obstacles or off the map."""
-        target = positions[..., None, :] + ACTIONS  # at most one cell off the map: pad >= 1
-        distance = self.fields.at(target[..., 0], target[..., 1])
+        distance = self._move_distances(positions)
         reachable = valid_targets(self.obstacles, positions) & (distance >= 0)
         return np.where(reachable, -(distance + 0.5 * ties), -np.inf)
+
+    def _move_distances(self, positions: np.ndarray, far: int = UNREACHABLE) -> np.ndarray:
+        """``B x N x 5``: the BFS distance to the robot's goal of each move's cell (``far``
+        for moves off the map, into obstacles or to cells that cannot reach the goal)."""
+        target = positions[..., None, :] + ACTIONS  # at most one cell off the map: pad >= 1
+        return self.fields.at(target[..., 0], target[..., 1], far=far)
 
     def _distance_biased(self, scores: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """``B x N x 5``: the scores' log-softmax minus ``distance_weight`` times each move's
         BFS distance to the robot's goal (moves off the map or into obstacles far off)."""
-        target = positions[..., None, :] + ACTIONS  # at most one cell off the map: pad >= 1
-        distance = self.fields.at(target[..., 0], target[..., 1], far=FAR)
+        distance = self._move_distances(positions, far=FAR)
         shifted = scores - scores.max(-1, keepdims=True)
         log_probs = shifted - np.log(np.exp(shifted).sum(-1, keepdims=True))
         return log_probs - self.execution.distance_weight * distance

@@ -67,6 +67,15 @@ class LifelongOutcome:
     shielded_moves: int  # moves the world's shield or the policy's own (PIBT) overrode
 
 
+def hand_tasks(policy, tasks: TaskStream) -> None:
+    """Give the robots' task stream to a policy that plans with it (``know_tasks``: a
+    centralized planner that knows the tasks in advance, as the benchmark's RHCR); a
+    decentralized policy is told nothing. Call it after ``policy.reset``."""
+    know_tasks = getattr(policy, "know_tasks", None)
+    if know_tasks is not None:
+        know_tasks(tasks)
+
+
 def lifelong_rollout(
     policy,
     obstacles: np.ndarray,
@@ -95,9 +104,7 @@ def lifelong_rollout(
     reached = np.zeros((batch, num_agents), dtype=np.int64)
     policy_overridden = np.zeros((batch, num_agents), dtype=np.int64)
     policy.reset(simulator.obstacles, goals)
-    know_tasks = getattr(policy, "know_tasks", None)
-    if know_tasks is not None:  # a centralized planner that knows the tasks in advance (RHCR)
-        know_tasks(tasks)
+    hand_tasks(policy, tasks)
     started = time.perf_counter()
     for t in tqdm(range(max_steps), disable=not progress, desc="lifelong", leave=False):
         actions = policy.act(simulator.positions, tasks.goals)

@@ -26,7 +26,6 @@ class PibtPolicy(ScoredPolicy):
 
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         num_agents = positions.shape[1]
-        target = positions[..., None, :] + ACTIONS  # B x N x 5 x 2
-        distance = self.fields.at(target[..., 0], target[..., 1], far=FAR)
+        distance = self._move_distances(positions, far=FAR)
         ties = np.stack([rng.random((num_agents, len(ACTIONS))) for rng in self._rngs])
         return -(distance + 0.5 * ties)

@@ -39,7 +39,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from tokf.expert.rhcr import WindowedSolver, cell_at
+from tokf.expert.rhcr import WindowedSolver, cell_at, path_from
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
 from tokf.world.grid import FAR, IDLE, valid_targets
 from tokf.world.lifelong import TaskStream
@@ -258,22 +258,20 @@ class RhcrPolicy(BatchAxisPolicy):
         if not config.plan_new_goals:
             return
         left = case.origin + config.window - self._step  # the rest of the window
-        upcoming = self._upcoming(b) if changed else None
+        upcoming = None  # the robots' next goals, read once for the first robot that needs them
         for agent in changed:
             path = case.paths[agent]
             if path is not None and case.goals[agent] in path[self._step - case.since[agent] :]:
                 continue  # planned with its task sequence: its path goes on to this goal
             reserved = [
-                case.paths[other][self._step - case.since[other] :] or case.paths[other][-1:]
+                path_from(case.paths[other], self._step - case.since[other])
                 for other in range(len(here))
                 if other != agent and case.paths[other] is not None
             ]
+            if upcoming is None:
+                upcoming = self._upcoming(b) or [()] * len(here)
             path = case.solver.plan_one(
-                here[agent],
-                case.goals[agent],
-                reserved,
-                left,
-                upcoming[agent] if upcoming is not None else (),
+                here[agent], case.goals[agent], reserved, left, upcoming[agent]
             )
             if path is not None:
                 case.paths[agent], case.since[agent] = path, self._step

@@ -114,6 +114,8 @@ def run_lifelong_team(
     """Lifelong episodes of one team size inside POGEMA, stepped together: one
     ``policy.act(positions, targets)`` per step for all, every step checked (module
     docstring)."""
+    from tokf.rollout.lifelong import hand_tasks
+
     answer = process.request({"op": "reset", "episodes": episodes})
     states = answer["episodes"]
     maps, obstacles, positions, targets = episode_arrays(states, episodes)
@@ -124,9 +126,7 @@ def run_lifelong_team(
     # The announced sequences as a task stream, advanced as POGEMA advances them (checked
     # below), for a planner that knows the tasks in advance (the benchmark's RHCR).
     tasks = TaskStream.from_sequences(sequences)
-    know_tasks = getattr(policy, "know_tasks", None)
-    if know_tasks is not None:
-        know_tasks(tasks)
+    hand_tasks(policy, tasks)
     rng = np.random.default_rng(seed)
     history = [positions]
     given = [[[(0, *goal)] for goal in case.tolist()] for case in targets]
