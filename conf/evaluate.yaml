@@ -27,6 +27,8 @@ seed: 0               # shielding's and sampling's tie-breaks
 device: cpu
 sampling: null        # SAGE kinds: full | sample neighbours at evaluation (null: as trained)
 progress: true
+resume: false         # lifelong suites: true reads back the episodes out_dir has, auto if it has
+                      # any, [dir, ...] those of other runs of the same (shards, suite.shard=i/n)
 threads: null         # torch intra-op threads; null: torch's default (every core)
 zoo: null             # a folder of <name>.pt looked up before the shipped tokf/zoo
 rhcr:                 # policy=rhcr's settings; null: the POGEMA benchmark's RHCR (results name the changed ones)

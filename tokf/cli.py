@@ -175,6 +175,7 @@ def evaluate(cfg: DictConfig) -> None:
     planner = OmegaConf.to_container(cfg.rhcr, resolve=True)
     if cfg.get("suite"):
         from tokf.suites import evaluate_suite
+        from tokf.suites.pogema.lifelong import resume_sources
 
         if cfg.instances:
             raise ValueError("give instances= or suite=, not both")
@@ -185,11 +186,13 @@ def evaluate(cfg: DictConfig) -> None:
         name, loaded = open_policy(
             cfg.policy, execution, cfg.seed, cfg.device, cfg.sampling, cfg.zoo, planner
         )
+        resume = OmegaConf.to_container(cfg.resume) if OmegaConf.is_list(cfg.resume) else cfg.resume
         summary = evaluate_suite(
             name,
             loaded,
             suite,
             cfg.out_dir,
+            resume=resume_sources(resume, cfg.out_dir),
             seed=cfg.seed,
             progress=cfg.progress,
             batch_size=cfg.batch_size,
@@ -208,6 +211,8 @@ def evaluate(cfg: DictConfig) -> None:
             cfg.out_dir,
         )
         return
+    if cfg.resume:
+        raise ValueError("resume reads back the episodes of lifelong suites (suite=pogema_lmapf_*)")
     if cfg.mode == "lifelong":
         from tokf.rollout.lifelong import evaluate_lifelong
 

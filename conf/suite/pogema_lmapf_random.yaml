@@ -10,6 +10,8 @@ results_file: ${shared_dir}/pogema/lmapf/01-random-lmapf-results.csv
 num_agents: [8, 16, 24, 32, 48, 64]
 seeds: [0]
 max_maps: null          # the first K maps only (quick looks); null: all
+shard: null             # "i/n": every n-th episode from the i-th (parts of one run)
+batch: null             # episodes stepped together; null: a team size's all
 published: [RHCR, Follower, MATS-LP, ASwitcher, LSwitcher, MAMBA]
 # Where the robots' starts and targets come from. seeded: POGEMA's generator from the seed, as
 # the published rows were run. scenario: scenarios_file's starts and target sequences (the

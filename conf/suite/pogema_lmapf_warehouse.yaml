@@ -11,6 +11,8 @@ results_file: ${shared_dir}/pogema/lmapf/03-warehouse-lmapf-results.csv
 num_agents: [32, 64, 96, 128, 160, 192]
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69, 70, 71, 72, 73, 74, 75, 76, 77, 78, 79, 80, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 100, 101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112, 113, 114, 115, 116, 117, 118, 119, 120, 121, 122, 123, 124, 125, 126, 127]
 max_maps: null          # the first K maps only (quick looks); null: all
+shard: null             # "i/n": every n-th episode from the i-th (parts of one run)
+batch: null             # episodes stepped together; null: a team size's all
 published: [RHCR, Follower, MATS-LP, ASwitcher, LSwitcher, MAMBA]
 # Where the robots' starts and targets come from. seeded: POGEMA's generator from the seed, as
 # the published rows were run. scenario: scenarios_file's starts and target sequences (the

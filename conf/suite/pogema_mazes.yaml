@@ -8,6 +8,8 @@ results_file: ${shared_dir}/pogema/02-mazes-results.csv
 num_agents: [8, 16, 24, 32, 48, 64]
 seeds: [0]
 max_maps: null          # the first K maps only (quick looks); null: all 128
+shard: null             # "i/n": every n-th episode from the i-th (parts of one run)
+batch: null             # episodes stepped together; null: a team size's all
 published: [LaCAM, SCRIMP, DCC]
 simulator: pogema       # or tokf: POGEMA's episodes (made once, cached) stepped by tokf's rules
 episodes_file: null     # simulator tokf's cache; null: ./outputs/suites/<name>.episodes.jsonl

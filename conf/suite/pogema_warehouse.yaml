@@ -8,6 +8,8 @@ results_file: ${shared_dir}/pogema/03-warehouse-results.csv
 num_agents: [32, 64, 96, 128, 160, 192]
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69, 70, 71, 72, 73, 74, 75, 76, 77, 78, 79, 80, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 100, 101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112, 113, 114, 115, 116, 117, 118, 119, 120, 121, 122, 123, 124, 125, 126, 127]
 max_maps: null
+shard: null             # "i/n": every n-th episode from the i-th (parts of one run)
+batch: null             # episodes stepped together; null: a team size's all
 published: [LaCAM, SCRIMP, DCC]
 simulator: pogema       # or tokf: POGEMA's episodes (made once, cached) stepped by tokf's rules
 episodes_file: null     # simulator tokf's cache; null: ./outputs/suites/<name>.episodes.jsonl

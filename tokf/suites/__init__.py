@@ -36,6 +36,9 @@ def evaluate_suite(policy: str, loaded, suite: dict, out_dir: str | Path, **opti
     if kind == "movingai":
         from tokf.suites.movingai import evaluate_movingai
 
+        if options.get("resume"):
+            raise ValueError(f"suite {suite.get('name')}: resume reads back lifelong suites only")
+
         return evaluate_movingai(policy, loaded, suite, out_dir, **options)
     raise ValueError(
         f"suite {suite.get('name')!r}: kind must be one of {SUITE_KINDS}, got {kind!r}"

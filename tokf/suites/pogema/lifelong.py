@@ -28,7 +28,7 @@ import io
 import json
 import logging
 import time
-from collections import defaultdict
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,6 +42,7 @@ from tokf.suites.pogema.process import TO_POGEMA, PogemaProcess
 from tokf.suites.pogema.suite import PogemaSuite
 from tokf.suites.pogema.tables import comparison_rows, write_tables
 from tokf.world import check_paths, shield
+from tokf.world.grid import parse_rows
 from tokf.world.lifelong import TaskStream
 
 log = logging.getLogger(__name__)
@@ -62,13 +63,17 @@ class LifelongResult:
 
     @property
     def case_id(self) -> str:
-        e = self.episode
-        return f"{e['map_name']}-n{e['num_agents']}-s{e['seed']}"
+        return case_id(self.episode)
 
     @property
     def targets(self) -> np.ndarray:
         """``T+1 x N x 2``: every robot's target at every time."""
         return targets_over_time(self.goals, len(self.paths))
+
+
+def case_id(episode: dict) -> str:
+    """An episode's name in ``results.csv`` and ``rollouts.jsonl``: map, team size, seed."""
+    return f"{episode['map_name']}-n{episode['num_agents']}-s{episode['seed']}"
 
 
 def targets_over_time(goals: list[np.ndarray], times: int) -> np.ndarray:
@@ -218,6 +223,34 @@ def replay_lifelong_team(
     ]
 
 
+def iter_lifelong_suite(
+    policy,
+    suite: PogemaSuite,
+    episodes: list[dict] | None = None,
+    venv: str | Path | None = None,
+    seed: int = 0,
+) -> Iterator[list[LifelongResult]]:
+    """The lifelong ``suite``'s ``episodes`` (default: all) inside POGEMA (or, ``simulator:
+    tokf``, in tokf's world), a batch (:meth:`PogemaSuite.batches`) at a time: each batch's
+    results as it ends. ``venv``: POGEMA's environment (default
+    :func:`~tokf.suites.pogema.environment.default_venv`), created on first use."""
+    if not suite.lifelong:
+        raise ValueError(f"suite {suite.name}: not lifelong (grid_config.on_target restart)")
+    episodes = suite.episodes() if episodes is None else episodes
+    batches = suite.batches(episodes)
+    if suite.simulator == "tokf":
+        states = pogema_episodes(suite, episodes, venv)
+        for batch in batches:
+            batch_states = [states[episode_key(episode)] for episode in batch]
+            yield replay_lifelong_team(
+                policy, batch_states, batch, seed=seed + batch[0]["num_agents"]
+            )
+    else:
+        with PogemaProcess(pogema_python(venv)) as process:
+            for batch in batches:
+                yield run_lifelong_team(policy, process, batch, seed=seed + batch[0]["num_agents"])
+
+
 def run_lifelong_suite(
     policy,
     suite: PogemaSuite,
@@ -226,28 +259,13 @@ def run_lifelong_suite(
     progress: bool = True,
     desc: str = "pogema lmapf",
 ) -> list[LifelongResult]:
-    """Every episode of the lifelong ``suite`` inside POGEMA (or, ``simulator: tokf``, in
-    tokf's world), one team size (one batch) at a time. ``venv``: POGEMA's environment
-    (default :func:`~tokf.suites.pogema.environment.default_venv`), created on first use."""
-    if not suite.lifelong:
-        raise ValueError(f"suite {suite.name}: not lifelong (grid_config.on_target restart)")
-    episodes = suite.episodes()
-    by_team: dict[int, list[dict]] = defaultdict(list)
-    for episode in episodes:
-        by_team[episode["num_agents"]].append(episode)
+    """Every episode of the lifelong ``suite`` (:func:`iter_lifelong_suite`), with a progress
+    bar."""
     results: list[LifelongResult] = []
-    bar = tqdm(total=len(episodes), desc=desc, unit="episode", disable=not progress)
-    if suite.simulator == "tokf":
-        states = pogema_episodes(suite, episodes, venv)
-        for agents, team in by_team.items():
-            team_states = [states[episode_key(episode)] for episode in team]
-            results.extend(replay_lifelong_team(policy, team_states, team, seed=seed + agents))
-            bar.update(len(team))
-    else:
-        with PogemaProcess(pogema_python(venv)) as process:
-            for agents, team in by_team.items():
-                results.extend(run_lifelong_team(policy, process, team, seed=seed + agents))
-                bar.update(len(team))
+    bar = tqdm(total=len(suite.episodes()), desc=desc, unit="episode", disable=not progress)
+    for batch in iter_lifelong_suite(policy, suite, venv=venv, seed=seed):
+        results.extend(batch)
+        bar.update(len(batch))
     bar.close()
     return results
 
@@ -291,6 +309,16 @@ def result_row(result: LifelongResult, max_steps: int) -> dict:
     }
 
 
+def check_rollouts(results: list[LifelongResult]) -> None:
+    """Every rollout keeps the rules; shielding guarantees it, so anything else is a bug to stop
+    on."""
+    for result in results:
+        paths = [result.paths[:, robot] for robot in range(result.paths.shape[1])]
+        problems = check_paths(result.obstacles, result.paths[0], None, paths)
+        if problems:
+            raise RuntimeError(f"{result.case_id}: rollout breaks the rules: {problems[:3]}")
+
+
 def write_lifelong_outputs(
     out_dir: str | Path,
     results: list[LifelongResult],
@@ -298,18 +326,12 @@ def write_lifelong_outputs(
     summary: dict,
     constants: dict,
 ) -> dict:
-    """Check every rollout against the rules, then write ``results.csv`` (a row per episode),
-    ``rollouts.jsonl`` (paths, every target given with its time, targets reached per robot)
-    and ``summary.json`` (:func:`tokf.rollout.lifelong.lifelong_summary`, ``summary``
-    added)."""
+    """Write ``results.csv`` (a row per episode), ``rollouts.jsonl`` (paths, every target
+    given with its time, targets reached per robot, POGEMA's metrics) and ``summary.json``
+    (:func:`tokf.rollout.lifelong.lifelong_summary`, ``summary`` added), each atomically."""
     from tokf.rollout.evaluate import write_evaluation_files
     from tokf.rollout.lifelong import lifelong_summary
 
-    for result in results:
-        paths = [result.paths[:, robot] for robot in range(result.paths.shape[1])]
-        problems = check_paths(result.obstacles, result.paths[0], None, paths)
-        if problems:  # shielding guarantees validity; anything else is a bug to stop on
-            raise RuntimeError(f"{result.case_id}: rollout breaks the rules: {problems[:3]}")
     rows = [{**result_row(r, max_steps), **constants} for r in results]
     table = io.StringIO()
     writer = csv.DictWriter(table, fieldnames=list(rows[0]), lineterminator="\n", restval="")
@@ -324,6 +346,7 @@ def write_lifelong_outputs(
                 "goals": [goals.tolist() for goals in r.goals],  # [t, row, col] rows
                 "goals_reached": r.ours["goals_reached"].tolist(),
                 "paths": r.paths.transpose(1, 0, 2).tolist(),
+                "pogema_metrics": r.reported,
             }
         )
         for r in results
@@ -335,6 +358,83 @@ def write_lifelong_outputs(
     return summary
 
 
+def resume_sources(resume: bool | str | list | None, out_dir: str | Path) -> list[Path]:
+    """``tokf-evaluate``'s ``resume`` as the directories to read back: false, none; true,
+    ``out_dir`` (which must hold an evaluation); ``auto``, ``out_dir`` where it holds one; a list,
+    those directories (the shards of one run, ``out_dir`` among them or not)."""
+    if resume is None or resume is False:
+        return []
+    if resume is True or resume == "auto":
+        if resume == "auto" and not (Path(out_dir) / "summary.json").is_file():
+            return []
+        return [Path(out_dir)]
+    if isinstance(resume, (list, tuple)):
+        return [Path(directory) for directory in resume]
+    raise ValueError(f"resume must be true, false, auto or a list of directories, got {resume!r}")
+
+
+# What an evaluation's episodes must share with this run to be resumed by it.
+RESUMED = ("policy", "suite", "simulator", "tasks", "execution", "max_steps")
+
+
+def finished_episodes(
+    directory: str | Path, episodes: list[dict], identity: dict
+) -> list[LifelongResult]:
+    """The ``episodes`` that an earlier evaluation of the same run wrote to ``directory``, read
+    back: ``identity`` (:data:`RESUMED`'s keys) must equal its ``summary.json``'s, and each
+    episode's map its ``rollouts.jsonl`` map; its other episodes are left out."""
+    directory = Path(directory)
+    try:
+        summary = json.loads((directory / "summary.json").read_text())
+        rows = {row["case_id"]: row for row in csv.DictReader((directory / "results.csv").open())}
+        lines = (directory / "rollouts.jsonl").read_text().splitlines()
+        rollouts = {record["case_id"]: record for record in map(json.loads, filter(None, lines))}
+    except FileNotFoundError as error:
+        raise FileNotFoundError(f"resume: {directory} has no evaluation ({error})") from error
+    except (json.JSONDecodeError, KeyError, csv.Error) as error:
+        raise ValueError(f"resume: {directory}'s files are not an evaluation's: {error}") from error
+    for key in RESUMED:
+        # Through JSON, as the summary holds it (tuples become lists).
+        ours = json.loads(json.dumps(identity[key]))
+        if summary.get(key) != ours:
+            raise ValueError(
+                f"resume: {directory} has {key} {summary.get(key)!r}, this run {ours!r}; only "
+                "episodes of the same policy, suite, simulator, tasks, execution and steps resume"
+            )
+    max_steps = int(identity["max_steps"])
+    results = []
+    for episode in episodes:
+        name = case_id(episode)
+        if name not in rows or name not in rollouts:
+            continue
+        record, row = rollouts[name], rows[name]
+        obstacles = parse_rows(record["map_rows"], source=f"{directory}: {name}")
+        if not np.array_equal(obstacles, parse_rows(episode["grid_config"]["map"])):
+            raise ValueError(f"resume: {directory}: {name}'s map is not the suite's map")
+        paths = np.array(record["paths"], dtype=np.int64).transpose(1, 0, 2)
+        goals = [np.array(given, dtype=np.int64).reshape(-1, 3) for given in record["goals"]]
+        ours = lifelong_metrics(paths, targets_over_time(goals, len(paths))[:-1], max_steps)
+        if ours["goals_reached"].tolist() != record["goals_reached"]:
+            raise ValueError(f"resume: {directory}: {name}'s paths do not reach its goals_reached")
+        reported = record.get("pogema_metrics")
+        if reported is None:  # written before rollouts.jsonl kept POGEMA's metrics
+            value = row.get("pogema_avg_throughput")
+            reported = {"avg_throughput": float(value)} if value else {}
+        results.append(
+            LifelongResult(
+                episode=episode,
+                obstacles=obstacles,
+                paths=paths,
+                goals=goals,
+                shielded_moves=int(row["shielded_moves"]),
+                runtime_s=float(row["runtime_s"]),
+                ours=ours,
+                reported=reported,
+            )
+        )
+    return results
+
+
 def evaluate_lmapf(
     policy: str,
     loaded,
@@ -343,11 +443,16 @@ def evaluate_lmapf(
     seed: int = 0,
     progress: bool = True,
     venv: str | Path | None = None,
+    resume: list[str | Path] = (),
 ) -> dict:
     """``tokf-evaluate suite=pogema_lmapf_*``: run, check, and write ``results.csv``,
     ``rollouts.jsonl``, ``summary.json``, ``suite.csv`` and ``suite.md`` (mean throughput per
-    team size beside the published rows)."""
-    from tokf.rollout.evaluate import execution_columns, method_label
+    team size beside the published rows), all of them again after every batch (a stopped run
+    keeps its finished batches; ``summary.json``'s ``complete`` says whether every episode ran).
+
+    ``resume``: result directories of the same run (``out_dir`` itself, shards of the suite)
+    whose episodes are read back (:func:`finished_episodes`) instead of run again."""
+    from tokf.rollout.evaluate import method_label
 
     if loaded is None:
         raise ValueError(
@@ -356,32 +461,80 @@ def evaluate_lmapf(
         )
     method = method_label(policy, loaded)
     execution = getattr(loaded, "execution", None)
-    results = run_lifelong_suite(
-        loaded, spec, venv, seed, progress, desc=f"{Path(policy).stem} on {spec.name}"
+    identity = {
+        "policy": str(policy),
+        "suite": spec.name,
+        "simulator": spec.simulator,
+        "tasks": spec.tasks,
+        "execution": execution and execution.to_dict(),
+        "max_steps": spec.max_episode_steps,
+    }
+    episodes = spec.episodes()
+    order = {case_id(episode): index for index, episode in enumerate(episodes)}
+    results: list[LifelongResult] = []
+    for directory in resume:
+        kept = finished_episodes(directory, episodes, identity)
+        twice = {r.case_id for r in results} & {r.case_id for r in kept}
+        if twice:
+            raise ValueError(f"resume: {directory} repeats episodes read before: {sorted(twice)}")
+        results.extend(kept)
+    if resume:
+        read = ", ".join(map(str, resume))
+        log.info("resume: %d of %d episodes read back from %s", len(results), len(episodes), read)
+    done = {r.case_id for r in results}
+    missing = [episode for episode in episodes if case_id(episode) not in done]
+    bar = tqdm(
+        total=len(episodes),
+        initial=len(results),
+        desc=f"{Path(policy).stem} on {spec.name}",
+        unit="episode",
+        disable=not progress,
     )
+    summary: dict = {}
+    batches = iter_lifelong_suite(loaded, spec, missing, venv, seed) if missing else iter([[]])
+    for batch in batches:
+        check_rollouts(batch)
+        results = sorted(results + batch, key=lambda r: order[r.case_id])
+        bar.update(len(batch))
+        summary = _write_lmapf(out_dir, spec, method, identity, loaded, results, len(episodes))
+    bar.close()
+    if summary["metrics_mismatched"]:
+        log.warning(
+            "%d episodes where POGEMA's avg_throughput differs from ours, e.g. %s",
+            summary["metrics_mismatched"],
+            summary["metrics_mismatched_cases"][:3],
+        )
+    return summary
+
+
+def _write_lmapf(
+    out_dir: str | Path,
+    spec: PogemaSuite,
+    method: str,
+    identity: dict,
+    loaded,
+    results: list[LifelongResult],
+    total: int,
+) -> dict:
+    """The evaluation's files for the ``results`` so far, of ``total`` episodes."""
+    from tokf.rollout.evaluate import execution_columns
+
     mismatched = [
         r.case_id
         for r in results
         if spec.simulator == "pogema" and not lifelong_metrics_match(r.ours, r.reported)
     ]
-    if mismatched:
-        log.warning(
-            "%d episodes where POGEMA's avg_throughput differs from ours, e.g. %s",
-            len(mismatched),
-            mismatched[:3],
-        )
-    rows = comparison_rows(method, spec, results)
     summary = write_lifelong_outputs(
         out_dir,
         results,
         spec.max_episode_steps,
         {
-            "policy": str(policy),
-            "suite": spec.name,
-            "simulator": spec.simulator,
-            "tasks": spec.tasks,
-            "execution": execution and execution.to_dict(),
+            **identity,
+            "episodes": total,
+            "complete": len(results) == total,
+            "shard": spec.shard,
             "metrics_mismatched": len(mismatched),
+            "metrics_mismatched_cases": mismatched[:10],
             "protocol": "pogema_lmapf",
         },
         {"protocol": "pogema_lmapf", "tasks": spec.tasks, **execution_columns(loaded)},
@@ -391,8 +544,10 @@ def evaluate_lmapf(
         if spec.simulator == "pogema"
         else f"in tokf's world on POGEMA {POGEMA_VERSION}'s episodes"
     )
+    rows = comparison_rows(method, spec, results)
     published = any(row["method"] in spec.published for row in rows)
     beside = "beside the published rows" if published else "(published rows: other settings)"
-    title = f"{spec.name}: {method} {where}, throughput {beside}"
+    partial = "" if len(results) == total else f" (so far {len(results)} of {total} episodes)"
+    title = f"{spec.name}: {method} {where}, throughput {beside}{partial}"
     write_tables(out_dir, rows, title, metrics=tuple(LIFELONG_METRICS))
     return summary

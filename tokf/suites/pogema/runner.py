@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import time
-from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -127,17 +126,14 @@ def run_suite(
     desc: str = "pogema",
 ) -> list[EpisodeResult]:
     """Every episode of ``suite`` inside POGEMA (or, ``simulator: tokf``, in tokf's world), one
-    team size (one batch) at a time. ``venv``: POGEMA's environment (default
-    :func:`~tokf.suites.pogema.environment.default_venv`), created on first use."""
+    batch (:meth:`PogemaSuite.batches`: a team size) at a time. ``venv``: POGEMA's environment
+    (default :func:`~tokf.suites.pogema.environment.default_venv`), created on first use."""
     if suite.lifelong:
         raise ValueError(
             f"suite {suite.name} is lifelong (on_target restart): run it with "
             "tokf.suites.pogema.lifelong.run_lifelong_suite"
         )
     episodes = suite.episodes()
-    by_team: dict[int, list[dict]] = defaultdict(list)
-    for episode in episodes:
-        by_team[episode["num_agents"]].append(episode)
     if suite.simulator == "tokf":
         world = TokfWorld(pogema_episodes(suite, episodes, venv))
     else:
@@ -145,10 +141,9 @@ def run_suite(
     results: list[EpisodeResult] = []
     bar = tqdm(total=len(episodes), desc=desc, unit="episode", disable=not progress)
     with world as process:
-        for agents, team in by_team.items():
-            team_results = run_team(policy, process, team, seed=seed + agents)
-            results.extend(team_results)
-            bar.update(len(team))
+        for batch in suite.batches(episodes):
+            results.extend(run_team(policy, process, batch, seed=seed + batch[0]["num_agents"]))
+            bar.update(len(batch))
     bar.close()
     return results
 
@@ -172,6 +167,7 @@ def evaluate_pogema(
     seed: int = 0,
     progress: bool = True,
     venv: str | Path | None = None,
+    resume: list[str | Path] = (),
     **_: object,
 ) -> dict:
     """``tokf-evaluate suite=pogema_*``: run, check, and write ``results.csv``,
@@ -183,7 +179,12 @@ def evaluate_pogema(
 
     spec = PogemaSuite.from_config(suite)
     if spec.lifelong:
-        return evaluate_lmapf(policy, loaded, spec, out_dir, seed, progress, venv)
+        return evaluate_lmapf(policy, loaded, spec, out_dir, seed, progress, venv, resume)
+    if resume:
+        raise ValueError(
+            f"suite {spec.name}: resume reads back lifelong episodes only (the long runs); "
+            "a one-shot suite runs whole"
+        )
     runner = ExpertPolicy() if loaded is None else loaded
     method = method_label(policy, runner)
     execution = getattr(runner, "execution", None)

@@ -4,6 +4,7 @@ settings."""
 from __future__ import annotations
 
 import json
+from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,6 +41,8 @@ class PogemaSuite:
     grid_config: dict = field(default_factory=dict)
     published: list[str] = field(default_factory=list)
     max_maps: int | None = None  # the first maps only (quick runs, tests); null: all
+    shard: str | None = None  # "i/n": every n-th episode from the i-th (parallel runs); null: all
+    batch: int | None = None  # episodes stepped together; null: a team size's all
     simulator: str = "pogema"  # or "tokf": POGEMA's episodes in tokf's world (TokfWorld)
     episodes_file: str | None = None  # simulator tokf's cache; null: see episodes_path
     tasks: str = "seeded"  # lifelong only: seeded (POGEMA's generator) or scenario
@@ -70,6 +73,23 @@ class PogemaSuite:
             )
         if self.tasks == "scenario" and not self.scenarios_file:
             raise ValueError(f"suite {self.name}: tasks scenario needs a scenarios_file")
+        self.shard_index()  # a malformed shard is an error now, not after POGEMA started
+        if self.batch is not None and int(self.batch) < 1:
+            raise ValueError(f"suite {self.name}: batch must be a positive count, got {self.batch}")
+
+    def shard_index(self) -> tuple[int, int]:
+        """``shard`` as (i, n); (0, 1) without one."""
+        if self.shard is None:
+            return 0, 1
+        try:
+            index, count = (int(part) for part in str(self.shard).split("/"))
+        except ValueError:
+            index, count = -1, 0
+        if not 0 <= index < count:
+            raise ValueError(
+                f"suite {self.name}: shard must be 'i/n' with 0 <= i < n, got {self.shard!r}"
+            )
+        return index, count
 
     @property
     def lifelong(self) -> bool:
@@ -128,7 +148,9 @@ class PogemaSuite:
     def episodes(self) -> list[dict]:
         """Every (map, team size, seed) of the suite, with its ``GridConfig`` settings; under
         ``tasks: scenario`` with the scenario's first ``num_agents`` starts and target
-        sequences as ``agents_xy`` and ``targets_xy``."""
+        sequences as ``agents_xy`` and ``targets_xy``. With a ``shard`` ``i/n``, every n-th of
+        them from the i-th: each shard has every team size (a parallel run's parts take about
+        equal time), and the shards of one suite are its episodes, each once."""
         scenarios = self.scenarios() if self.tasks == "scenario" else {}
         episodes = []
         for agents in self.num_agents:
@@ -145,7 +167,23 @@ class PogemaSuite:
                             "grid_config": {**config, "seed": int(seed)},
                         }
                     )
-        return episodes
+        index, count = self.shard_index()
+        return episodes[index::count]
+
+    def batches(self, episodes: list[dict]) -> list[list[dict]]:
+        """``episodes`` in the batches stepped together (one ``policy.act`` a step for all): a
+        team size each, cut into ``batch`` episodes where the suite sets it (smaller batches
+        hold less memory and, lifelong, write their results sooner)."""
+        by_team: dict[int, list[dict]] = defaultdict(list)
+        for episode in episodes:
+            by_team[episode["num_agents"]].append(episode)
+        if not self.batch:
+            return list(by_team.values())
+        return [
+            team[start : start + self.batch]
+            for team in by_team.values()
+            for start in range(0, len(team), self.batch)
+        ]
 
     def _scenario_tasks(
         self, scenarios: dict[tuple[str, int], dict], name: str, seed: int, agents: int
