@@ -164,3 +164,14 @@ def test_tokf_evaluate_resumes_from_the_command_line(episodes_file, tmp_path) ->
     assert "1 of 1 episodes read back" in again.stderr
     refused = run("tokf-evaluate", *common, "policy=orca", "resume=true")
     assert refused.returncode != 0 and "has policy 'pibt', this run 'orca'" in refused.stderr
+
+
+def test_batches_cut_each_team_size_and_keep_the_order() -> None:
+    episodes = [{"num_agents": n, "map_name": f"m{i}"} for n in (8, 16) for i in range(5)]
+    whole = PogemaSuite(name="s", maps_file="x").batches(episodes)
+    assert [[e["map_name"] for e in b] for b in whole] == [[f"m{i}" for i in range(5)]] * 2
+    cut = PogemaSuite(name="s", maps_file="x", batch=2).batches(episodes)
+    assert [len(b) for b in cut] == [2, 2, 1, 2, 2, 1]
+    assert [e for b in cut for e in b] == episodes
+    with pytest.raises(ValueError, match="batch must be a positive count"):
+        PogemaSuite(name="s", maps_file="x", batch=0)
