@@ -186,13 +186,12 @@ def evaluate(cfg: DictConfig) -> None:
         name, loaded = open_policy(
             cfg.policy, execution, cfg.seed, cfg.device, cfg.sampling, cfg.zoo, planner
         )
-        resume = OmegaConf.to_container(cfg.resume) if OmegaConf.is_list(cfg.resume) else cfg.resume
         summary = evaluate_suite(
             name,
             loaded,
             suite,
             cfg.out_dir,
-            resume=resume_sources(resume, cfg.out_dir),
+            resume=resume_sources(cfg.resume, cfg.out_dir),
             seed=cfg.seed,
             progress=cfg.progress,
             batch_size=cfg.batch_size,

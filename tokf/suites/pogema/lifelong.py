@@ -28,7 +28,7 @@ import io
 import json
 import logging
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -358,7 +358,7 @@ def write_lifelong_outputs(
     return summary
 
 
-def resume_sources(resume: bool | str | list | None, out_dir: str | Path) -> list[Path]:
+def resume_sources(resume: bool | str | Sequence | None, out_dir: str | Path) -> list[Path]:
     """``tokf-evaluate``'s ``resume`` as the directories to read back: false, none; true,
     ``out_dir`` (which must hold an evaluation); ``auto``, ``out_dir`` where it holds one; a list,
     those directories (the shards of one run, ``out_dir`` among them or not)."""
@@ -368,7 +368,7 @@ def resume_sources(resume: bool | str | list | None, out_dir: str | Path) -> lis
         if resume == "auto" and not (Path(out_dir) / "summary.json").is_file():
             return []
         return [Path(out_dir)]
-    if isinstance(resume, (list, tuple)):
+    if isinstance(resume, Sequence) and not isinstance(resume, str):  # a Hydra list too
         return [Path(directory) for directory in resume]
     raise ValueError(f"resume must be true, false, auto or a list of directories, got {resume!r}")
 
