@@ -273,6 +273,15 @@ def test_lifelong_suites_are_tabled_and_plotted_by_throughput(eval_dir, tmp_path
         "tokf's RHCR (windowed PBS, centralized) · tokf world",
         "RHCR",
     ]
+    # A run not finished yet (its files are written after every batch) says how far it got.
+    (replay / "summary.json").write_text(
+        json.dumps({"simulator": "tokf", "complete": False, "cases": 3, "episodes": 12})
+    )
+    build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out)
+    table = pd.read_csv(out / "pogema_lmapf_random_throughput.csv", index_col=0)
+    assert table.index[1] == (
+        "tokf's RHCR (windowed PBS, centralized) · tokf world · 3 of 12 episodes"
+    )
 
 
 def test_pogema_selection_runs_are_tabled_apart(eval_dir, tmp_path):

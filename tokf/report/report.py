@@ -694,14 +694,14 @@ TOKF_WORLD = " · tokf world"  # a lifelong suite's run in tokf's world on POGEM
 
 
 def suite_row_label(method: str) -> str:
-    """A suite table's ``<policy> (<execution>)`` named as every table names it (and
-    :data:`TOKF_WORLD` kept); the published rows as they are."""
-    world = TOKF_WORLD if method.endswith(TOKF_WORLD) else ""
-    base = method.removesuffix(TOKF_WORLD)
+    """A suite table's ``<policy> (<execution>)`` named as every table names it, the marks after
+    it kept (`` · tokf world``, :data:`TOKF_WORLD`; `` · K of N episodes``); the published rows
+    as they are."""
+    base, dot, marks = method.partition(" · ")
     match = SUITE_METHOD.fullmatch(base)
     if match:
-        return results.method_label(match["name"], match["execution"]) + world
-    return results.method_label(base) + world  # a planner without an execution (rhcr)
+        return results.method_label(match["name"], match["execution"]) + dot + marks
+    return results.method_label(base) + dot + marks  # a planner without an execution (rhcr)
 
 
 def _simulator(summary: Path) -> str:
@@ -720,9 +720,14 @@ def _suite_rows(suite_dir: Path, keep, mark_tokf_world: bool = False) -> pd.Data
         if not keep(path):
             continue
         frame = pd.read_csv(path)
+        ours = ~frame["method"].isin(PUBLISHED_SUITE_ROWS)
         if mark_tokf_world and not _inside_pogema(path):
-            ours = ~frame["method"].isin(PUBLISHED_SUITE_ROWS)
             frame.loc[ours, "method"] = frame.loc[ours, "method"] + TOKF_WORLD
+        summary = path.with_name("summary.json")
+        summary = json.loads(summary.read_text()) if summary.is_file() else {}
+        if summary.get("complete") is False:  # a lifelong run stopped or still running
+            part = f" · {summary['cases']} of {summary['episodes']} episodes"
+            frame.loc[ours, "method"] = frame.loc[ours, "method"] + part
         frames.append(frame)
     if not frames:
         return None
