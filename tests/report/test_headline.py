@@ -13,6 +13,7 @@ from tokf.report.headline import COLUMNS, MEASURED, load_headline
 from tokf.report.report import build_report
 from tokf.rollout.execution import Execution
 from tokf.rollout.policy import PLANNERS
+from tokf.rollout.rhcr import RhcrConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "docs" / "data"
@@ -93,18 +94,23 @@ def test_committed_headline_commands_run_the_execution_each_row_names():
     assert (rows.loc[rows["source"] != MEASURED, "command"] == "").all()
     for (method, execution, command), _ in measured.groupby(["method", "execution", "command"]):
         words = shlex.split(command)
-        assert words[0] == "tokf-evaluate" and f"policy={method}" in words
+        policy = method.split("-", 1)[0] if method.startswith("rhcr-") else method
+        assert words[0] == "tokf-evaluate" and f"policy={policy}" in words
         settings: dict = {}
+        planner: dict = {}  # rhcr.<key>=...: a variant named by what it changes (rhcr-window15)
         for word in words:
             key, _, value = word.partition("=")
-            if key == "execution":
+            if key.startswith("rhcr."):
+                planner[key.removeprefix("rhcr.")] = float(value)
+            elif key == "execution":
                 settings.update(Execution.changes(value))  # a preset of conf/execution
             elif key.startswith("execution."):
                 settings[key.removeprefix("execution.")] = {"true": True, "false": False}.get(
                     value, int(value) if value.isdigit() else value
                 )
-        if method in PLANNERS:  # plans its own moves: no execution to name or set
+        if policy in PLANNERS:  # plans its own moves: no execution to name or set
             assert execution == "" and not settings, command
+            assert policy != "rhcr" or RhcrConfig(**planner).name() == method, command
             continue
         assert own_execution(method).override(settings).label() == execution, command
 
