@@ -133,6 +133,20 @@ def test_resume_refuses_another_run(episodes_file, tmp_path) -> None:
         evaluate_suite("pibt", PibtPolicy(), one_shot, tmp_path / "w", resume=[out])
     with pytest.raises(ValueError, match="shard must be 'i/n'"):
         PogemaSuite.from_config(suite_config(episodes_file, shard="2/2"))
+    # A refused resume into the same folder leaves what was written there as it was.
+    written = {f.name: f.read_bytes() for f in out.iterdir()}
+    with pytest.raises(ValueError, match="has policy"):
+        evaluate_suite("other", PibtPolicy(), suite_config(episodes_file), out, resume=[out])
+    assert {f.name: f.read_bytes() for f in out.iterdir()} == written
+    # An episode whose recorded map is not the suite's (another maps file under the same names).
+    lines = (out / "rollouts.jsonl").read_text().splitlines()
+    record = json.loads(lines[0])
+    record["map_rows"][0] = "@" * len(record["map_rows"][0])
+    (out / "rollouts.jsonl").write_text("\n".join([json.dumps(record), *lines[1:]]) + "\n")
+    with pytest.raises(ValueError, match="map is not the suite's map"):
+        evaluate_suite(
+            "pibt", PibtPolicy(), suite_config(episodes_file), tmp_path / "v", resume=[out]
+        )
 
 
 def test_resume_sources(tmp_path) -> None:
