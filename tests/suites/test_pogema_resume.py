@@ -14,7 +14,7 @@ from test_pogema_lmapf import shipped
 from tokf.rollout.pibt import PibtPolicy
 from tokf.suites import evaluate_suite, pogema
 from tokf.suites.pogema import PogemaSuite
-from tokf.suites.pogema.lifelong import resume_sources
+from tokf.suites.pogema.lifelong import pogema_obstacles, resume_sources
 
 
 @pytest.fixture(scope="module")
@@ -189,3 +189,9 @@ def test_batches_cut_each_team_size_and_keep_the_order() -> None:
     assert [e for b in cut for e in b] == episodes
     with pytest.raises(ValueError, match="batch must be a positive count"):
         PogemaSuite(name="s", maps_file="x", batch=0)
+
+
+def test_pogema_map_strings_block_only_their_walls() -> None:
+    # POGEMA's warehouse marks start cells '@' and target cells '$': both free (tokf's own map
+    # files read '@' as blocked, MovingAI's convention).
+    assert pogema_obstacles(".$@\n#.!").tolist() == [[False, False, False], [True, False, False]]

@@ -373,6 +373,12 @@ def resume_sources(resume: bool | str | Sequence | None, out_dir: str | Path) ->
     raise ValueError(f"resume must be true, false, auto or a list of directories, got {resume!r}")
 
 
+def pogema_obstacles(map_string: str) -> np.ndarray:
+    """A POGEMA map string's obstacles as POGEMA's ``GridConfig`` reads it: ``#`` blocked, every
+    other character free (``.``; ``@`` start cells, ``$`` target cells, ``!``, letters)."""
+    return np.array([[char == "#" for char in row] for row in map_string.split()], dtype=bool)
+
+
 # What an evaluation's episodes must share with this run to be resumed by it.
 RESUMED = ("policy", "suite", "simulator", "tasks", "execution", "max_steps")
 
@@ -409,7 +415,7 @@ def finished_episodes(
             continue
         record, row = rollouts[name], rows[name]
         obstacles = parse_rows(record["map_rows"], source=f"{directory}: {name}")
-        if not np.array_equal(obstacles, parse_rows(episode["grid_config"]["map"])):
+        if not np.array_equal(obstacles, pogema_obstacles(episode["grid_config"]["map"])):
             raise ValueError(f"resume: {directory}: {name}'s map is not the suite's map")
         paths = np.array(record["paths"], dtype=np.int64).transpose(1, 0, 2)
         goals = [np.array(given, dtype=np.int64).reshape(-1, 3) for given in record["goals"]]
