@@ -704,11 +704,15 @@ def suite_row_label(method: str) -> str:
     return results.method_label(base) + dot + marks  # a planner without an execution (rhcr)
 
 
-def _simulator(summary: Path) -> str:
+def _run_summary(path: Path) -> dict:
+    """The ``summary.json`` beside a suite run's ``path`` (``{}`` where there is none)."""
+    summary = path.with_name("summary.json")
+    return json.loads(summary.read_text()) if summary.is_file() else {}
+
+
+def _simulator(summary: dict) -> str:
     """The world a suite's run stepped in (runs from before the choice existed: POGEMA)."""
-    if not summary.is_file():
-        return "pogema"
-    return json.loads(summary.read_text()).get("simulator", "pogema")
+    return summary.get("simulator", "pogema")
 
 
 def _suite_rows(suite_dir: Path, keep, mark_tokf_world: bool = False) -> pd.DataFrame | None:
@@ -721,10 +725,9 @@ def _suite_rows(suite_dir: Path, keep, mark_tokf_world: bool = False) -> pd.Data
             continue
         frame = pd.read_csv(path)
         ours = ~frame["method"].isin(PUBLISHED_SUITE_ROWS)
-        if mark_tokf_world and not _inside_pogema(path):
+        summary = _run_summary(path)
+        if mark_tokf_world and _simulator(summary) != "pogema":
             frame.loc[ours, "method"] = frame.loc[ours, "method"] + TOKF_WORLD
-        summary = path.with_name("summary.json")
-        summary = json.loads(summary.read_text()) if summary.is_file() else {}
         if summary.get("complete") is False:  # a lifelong run stopped or still running
             part = f" · {summary['cases']} of {summary['episodes']} episodes"
             frame.loc[ours, "method"] = frame.loc[ours, "method"] + part
@@ -762,7 +765,7 @@ def _suite_tables(
 
 
 def _inside_pogema(path: Path) -> bool:
-    return _simulator(path.with_name("summary.json")) == "pogema"
+    return _simulator(_run_summary(path)) == "pogema"
 
 
 def _every_run(path: Path) -> bool:

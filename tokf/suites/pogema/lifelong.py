@@ -261,9 +261,10 @@ def run_lifelong_suite(
 ) -> list[LifelongResult]:
     """Every episode of the lifelong ``suite`` (:func:`iter_lifelong_suite`), with a progress
     bar."""
+    episodes = suite.episodes()
     results: list[LifelongResult] = []
-    bar = tqdm(total=len(suite.episodes()), desc=desc, unit="episode", disable=not progress)
-    for batch in iter_lifelong_suite(policy, suite, venv=venv, seed=seed):
+    bar = tqdm(total=len(episodes), desc=desc, unit="episode", disable=not progress)
+    for batch in iter_lifelong_suite(policy, suite, episodes, venv, seed):
         results.extend(batch)
         bar.update(len(batch))
     bar.close()
