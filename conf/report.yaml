@@ -10,6 +10,7 @@ agents_data: gen_agents        # Figs 5-6: 20x20 throughout (a density stress te
 li_data: li_agents             # Fig 9: Li et al.'s sets (the map grows with the team), protocol li
 size_data: gen_size            # the evaluation set of Table 2
 scale_data: scale              # the many-robots table (sweeps/scale.yaml)
+dense_data: dense              # the dense-crowds table (sweeps/dense.yaml, its test splits)
 experiment_name: cpu           # which training runs (<experiment>-...) Figs 7-8 and Table 1 use
 seeds_csv: docs/data/seeds_per_run.csv        # the seeds study's per-run rows (sweeps/seeds.yaml)
 headline_csv: docs/data/headline.csv          # the headline results: a row per measured number

@@ -5,11 +5,11 @@
 defaults:
   - _self_
   - execution: paper     # how the policy will be deployed (conf/execution; recipe=ctg: sample_pibt)
-  - recipe: paper        # paper | ctg (cost-to-go + sampled PIBT execution + DAgger)
   - model: tokf_sage
   - trainer: cpu
   - logger: wandb
   - callbacks: default
+  - recipe: paper        # paper | ctg | lifelong | dense; after callbacks: a recipe's callback settings win
   - experiment: cpu
 
 experiment_name: cpu

@@ -25,7 +25,7 @@ TRAINING = [
     "ablation_weighting",
     "seeds",
 ]
-EVALUATION = ["fig5_6", "no_learning", "fig9", "table2", "levers", "scale"]
+EVALUATION = ["fig5_6", "no_learning", "fig9", "table2", "levers", "scale", "dense"]
 SUITES = ["pogema_no_learning"]
 BEST = "tokf_sage_k3_ctg_mixed"  # tokf.rollout.policy.BEST_MODEL: no_learning runs its execution
 
@@ -142,7 +142,7 @@ def job_execution(job: dict, overrides: dict) -> tuple[str, str | None]:
     moves), as ``tokf.load_policy`` builds it: the preset over the policy's own execution,
     then each ``execution.<key>``."""
     policy = str(overrides.get("policy", job["policy"]))
-    if policy in ("expert", "orca"):
+    if policy in ("expert", "orca", "rhcr"):  # planners of their own moves
         return policy, None
     name = overrides.get("execution", job["hydra"]["runtime"]["choices"]["execution"])
     own = {"pibt": Execution(shield="pibt"), "no_learning": card_execution(BEST)}
@@ -181,6 +181,7 @@ COUNTERPARTS = [
     (("fig5_6", "no_learning"), True),
     (("levers",), True),
     (("scale",), True),
+    (("dense",), True),
     (("pogema_no_learning",), True),
     (("execution_select",), False),
     (("pogema_select",), False),

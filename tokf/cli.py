@@ -291,6 +291,7 @@ def report(cfg: DictConfig) -> None:
         machine=machine_description(),
         li_data=cfg.li_data,
         scale_data=cfg.scale_data,
+        dense_data=cfg.dense_data,
         seeds_csv=cfg.seeds_csv,
         headline_csv=cfg.headline_csv,
         headline_suites_csv=cfg.headline_suites_csv,

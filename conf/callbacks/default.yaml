@@ -27,7 +27,8 @@ online_expert:
   num_cases: 100
   time_limit: 2.0
   node_limit: 2000
-  fallback: null     # ecbs: label the states CBS gives up on (crowded ones)
+  fallback: null     # ecbs: label the states CBS gives up on (crowded ones); windowed: RHCR's windowed PBS
+  window: 10         # fallback=windowed: the steps of a windowed label
   seed: ${seed}
 # recipe=lifelong adds lifelong_expert: DAgger on lifelong rollouts, RHCR's windowed labels
 epoch_timer:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import pandas as pd
 from support import run
@@ -33,3 +34,12 @@ def test_lacam_dataset_evaluates_against_the_lower_bound(tmp_path):
                           tmp_path / "report", scale_data="scale")
     text = readme.read_text()
     assert "## Many robots" in text and "pibt" in text.split("## Many robots")[1]
+
+    # the dense-crowds table reads data=dense's test splits only (the valid_* splits choose)
+    shutil.copytree(out, tmp_path / "eval" / "dense" / "test_032_0150" / "pibt")
+    shutil.copytree(out, tmp_path / "eval" / "dense" / "valid_032_0150" / "chosen-on-valid")
+    readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo",
+                          tmp_path / "report", scale_data="scale", dense_data="dense")
+    dense = readme.read_text().split("## Dense crowds")[1].split("\n## ")[0]
+    assert "pibt" in dense and "chosen-on-valid" not in dense
+    assert (tmp_path / "report" / "dense.csv").exists()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -237,3 +238,26 @@ def test_lifelong_recipe_learns_from_windowed_labels_and_picks_by_throughput(
     assert "val/throughput" in metrics and "lifelong_expert/added_cases" in metrics
     assert json.loads((out / "run.json").read_text())["best_val_success_rate"] is None
 
+
+
+def test_dense_recipe_labels_crowd_states_with_windows_under_the_one_shot_execution(tmp_path):
+    data = tmp_path / "crowd"  # 24 robots on 10x10: the visited states have conflicts
+    result = run("tokf-generate", "data=smoke", "data.height=10", "data.width=10",
+                 "data.num_agents=24", "data.solver.name=lacam", f"out_dir={data}",
+                 "num_workers=1", "progress=false")
+    assert result.returncode == 0, result.stderr[-2000:]
+    out = tmp_path / "run"
+    # node_limit=0: CBS gives up on every state with a conflict, as it does in crowds
+    result = run("tokf-train", "experiment=smoke", "recipe=dense", "model=tokf_sage",
+                 "model.hops=2", "logger=csv", f"data_dir={data}", f"out_dir={out}",
+                 "datamodule.train_splits=[train]", "datamodule.valid_splits=[valid]",
+                 "callbacks.online_expert.num_cases=6", "callbacks.online_expert.node_limit=0",
+                 "callbacks.online_expert.states_per_rollout=20")
+    assert result.returncode == 0, result.stderr[-3000:]
+    # CBS still labels the states without a conflict; the others are RHCR's windows
+    rounds = re.findall(r"(\d+) cases added \((\d+) windowed", result.stderr)
+    assert len(rounds) == 2 and sum(int(windowed) for _, windowed in rounds) > 0
+    assert all(int(added) >= int(windowed) for added, windowed in rounds)
+    execution = read_policy_payload(out / "policy.pt")["execution"]
+    assert execution["action_selection"] == "argmax" and execution["stuck_until_goal"]
+    assert execution["make_way"] and execution["give_way"]

@@ -57,6 +57,7 @@ class Inputs:
     size_data: str = "gen_size"
     li_data: str = "li_agents"
     scale_data: str = "scale"
+    dense_data: str = "dense"
     levers_data: str = "levers"
     experiment: str = "cpu"
     seeds_csv: Path | None = None
@@ -651,11 +652,13 @@ def selection_section(inputs: Inputs) -> Section | None:
     )
 
 
-def scale_section(inputs: Inputs) -> Section | None:
-    """The many-robots table (``sweeps/scale.yaml``): per setting and planner, success rate,
-    flowtime over its lower bound, seconds per step and peak memory."""
+def _crowd_table(inputs: Inputs, eval_data: str, splits: str = "*") -> pd.DataFrame | None:
+    """Per split folder of ``<eval_dir>/<eval_data>`` and planner: success rate, flowtime over
+    its lower bound, seconds per step and peak memory (``sweeps/scale.yaml``,
+    ``sweeps/dense.yaml``), or None without evaluations."""
     rows = []
-    for summary_path in sorted(Path(inputs.eval_dir, inputs.scale_data).glob("*/*/summary.json")):
+    pattern = f"{splits}/*/summary.json"
+    for summary_path in sorted(Path(inputs.eval_dir, eval_data).glob(pattern)):
         summary = json.loads(summary_path.read_text())
         results_csv = pd.read_csv(summary_path.with_name("results.csv"))
         execution = results.ran_with(results_csv, summary_path)
@@ -675,7 +678,15 @@ def scale_section(inputs: Inputs) -> Section | None:
     if not rows:
         return None
     table = pd.DataFrame(rows).sort_values(["robots", "map", "method"])
-    table = table.drop(columns="setting").set_index("robots")
+    return table.drop(columns="setting").set_index("robots")
+
+
+def scale_section(inputs: Inputs) -> Section | None:
+    """The many-robots table (``sweeps/scale.yaml``): per setting and planner, success rate,
+    flowtime over its lower bound, seconds per step and peak memory."""
+    table = _crowd_table(inputs, inputs.scale_data)
+    if table is None:
+        return None
     return Section(
         "## Many robots\n\n"
         f"`tokf-evaluate --config-dir sweeps --config-name scale` on `data={inputs.scale_data}` "
@@ -684,6 +695,24 @@ def scale_section(inputs: Inputs) -> Section | None:
         "`expert` is LaCAM's own plan; seconds per step of one case; peak RSS of the "
         "evaluating process, imports included.\n\n" + frame_markdown(table, ".3f") + "\n",
         files=table_files(table, "scale", ".3f"),
+    )
+
+
+def dense_section(inputs: Inputs) -> Section | None:
+    """The dense-crowds table (``sweeps/dense.yaml``, issue 19): the test splits of
+    ``data=dense``, each planner beside the same execution without learning and LaCAM's plan."""
+    table = _crowd_table(inputs, inputs.dense_data, splits="test_*")
+    if table is None:
+        return None
+    return Section(
+        "## Dense crowds\n\n"
+        f"`tokf-evaluate --config-dir sweeps --config-name dense` on `data={inputs.dense_data}`'s "
+        "test splits (random maps, 10% obstacles: 500 robots on 50x50, 150 on 32x32; nothing "
+        "chosen on them, the valid_* splits choose). Flowtime is over the sum of shortest-path "
+        "lengths, successful cases only; `expert` is LaCAM's own plan (centralized); "
+        "`no_learning` is the best planner's execution fed PIBT's distances (the paired "
+        "differences: \"Learning vs no learning\").\n\n" + frame_markdown(table, ".3f") + "\n",
+        files=table_files(table, "dense", ".3f"),
     )
 
 
@@ -909,6 +938,7 @@ SECTIONS: list[tuple[Callable[[Inputs], Section | None], str | None]] = [
     (levers_section, None),
     (selection_section, None),
     (scale_section, None),
+    (dense_section, None),
     (pogema_section, None),
     (lifelong_section, None),
     (pogema_selection_section, None),
@@ -936,6 +966,7 @@ def build_report(
     machine: str = "",
     li_data: str = "li_agents",
     scale_data: str = "scale",
+    dense_data: str = "dense",
     seeds_csv: str | Path | None = None,
     headline_csv: str | Path | None = None,
     headline_suites_csv: str | Path | None = None,
@@ -960,6 +991,7 @@ def build_report(
         size_data=size_data,
         li_data=li_data,
         scale_data=scale_data,
+        dense_data=dense_data,
         experiment=experiment,
         seeds_csv=None if seeds_csv is None else Path(seeds_csv),
         headline_csv=None if headline_csv is None else Path(headline_csv),

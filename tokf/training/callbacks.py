@@ -15,7 +15,7 @@ from tokf.rollout.policy import LearnedPolicy
 from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome
 
 log = logging.getLogger(__name__)
-SCORE_FLOWTIME_WEIGHT = 0.005  # val/score's tie-break: below one case in 100 of success rate
+SCORE_FLOWTIME_WEIGHT = 0.004  # val/score's tie-break: FI's whole range below one case in 100
 
 
 def _policy_of(module: LightningModule) -> LearnedPolicy:
@@ -39,13 +39,22 @@ def _rollout(module: LightningModule, cases: list[EvalCase], seed: int) -> list[
         module.policy.train(was_training)
 
 
+def validation_score(success_rate: float, flowtime_increase: float | None) -> float:
+    """``val/score``: ``SR - 0.004 FI``, FI clipped to [-1, 1] (1 where nothing succeeded). A
+    difference in FI never outweighs one case of 100 more solved, and among equal success rates
+    the shorter paths win, below the reference too: at densities where the reference is LaCAM's
+    plan, not an optimum, a policy's flowtime increase is negative (clipping it at 0 tied every
+    such epoch, and the first one was kept)."""
+    increase = 1.0 if flowtime_increase is None else min(max(flowtime_increase, -1.0), 1.0)
+    return success_rate - SCORE_FLOWTIME_WEIGHT * increase
+
+
 class RolloutValidation(Callback):
     """At every validation, roll the policy out on the first ``num_cases`` validation cases.
 
     Logs ``val/success_rate`` and ``val/flowtime_increase`` (the paper's Fig 7 curves), and
     ``val/score``, which chooses the best checkpoint: the success rate, ties broken by the
-    flowtime increase (``SR - 0.005 min(FI, 1)``: a difference in FI never outweighs one case
-    of 100 more solved, but among equal success rates the shorter paths win).
+    flowtime increase (:func:`validation_score`).
 
     ``lifelong_steps`` (a number of steps): validate lifelong instead, the cases' first goals
     then seeded ones (POGEMA's generator, seed ``seed``): ``val/throughput`` (goals reached per
@@ -73,9 +82,8 @@ class RolloutValidation(Callback):
         pl_module.log("val/success_rate", summary["success_rate"])
         increase = summary["flowtime_increase"]
         pl_module.log("val/flowtime_increase", float("nan") if increase is None else increase)
-        penalty = 1.0 if increase is None else min(max(increase, 0.0), 1.0)
         pl_module.log("val/deadlocks", float(summary["deadlocks"]))
-        score = summary["success_rate"] - SCORE_FLOWTIME_WEIGHT * penalty
+        score = validation_score(summary["success_rate"], increase)
         pl_module.log("val/score", score)
         self.scores[trainer.current_epoch] = (score, summary["success_rate"])
 
@@ -103,7 +111,10 @@ class OnlineExpert(Callback):
     ``states_per_rollout`` states drawn uniformly from those the policy visited (CBS from that
     joint state, the whole plan from there added). The rollouts use the policy's deployed
     execution (the module's ``execution``). ``fallback`` (e.g. ``ecbs``) labels the states
-    CBS gives up on within its budget (crowded ones, with many robots).
+    CBS gives up on within its budget (crowded ones, with many robots); ``windowed`` is RHCR's
+    windowed PBS (:class:`tokf.expert.rhcr.WindowedSolver`, conflict-free for ``window``
+    steps, towards the case's goals): a label that exists at any density, its ``window`` steps
+    added where CBS and ECBS would give up.
     """
 
     def __init__(
@@ -116,27 +127,31 @@ class OnlineExpert(Callback):
         states: str = "stuck",
         states_per_rollout: int = 2,
         fallback: str | None = None,
+        window: int = 10,
     ) -> None:
         if states not in ("stuck", "visited"):
             raise ValueError(f"online_expert.states must be stuck or visited, got {states!r}")
+        if window < 1:
+            raise ValueError(f"online_expert.window must be at least 1, got {window}")
         self.every_n_epochs, self.num_cases = every_n_epochs, num_cases
         self.time_limit, self.node_limit, self.seed = time_limit, node_limit, seed
         self.states, self.states_per_rollout = states, states_per_rollout
-        self.solvers = ["cbs"] + ([fallback] if fallback else [])
+        self.solvers = ["cbs"] + ([fallback] if fallback and fallback != "windowed" else [])
+        self.windowed, self.window = fallback == "windowed", window
         self.rng = np.random.default_rng(seed)
-        self.added_cases = 0
+        self.added_cases = self.windowed_labels = 0
 
     def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
         if (trainer.current_epoch + 1) % self.every_n_epochs:
             return
         from tokf.expert import SolverError, solve_with_fallback
-        from tokf.world import GridMap, Instance, pad_paths
 
         datamodule = trainer.datamodule
         cases = _epoch_cases(datamodule.train_cases, trainer.current_epoch, self)
         started = time.perf_counter()
         outcomes = _rollout(pl_module, cases, self.seed + trainer.current_epoch)
         failures = added = 0
+        self.windowed_labels = 0
         for case, outcome in zip(cases, outcomes):
             failures += not outcome.success
             positions = np.stack(outcome.paths, axis=1)
@@ -148,28 +163,56 @@ class OnlineExpert(Callback):
             else:
                 states = [_stuck_state(positions, case.makespan_opt or 0)]
             for state in states:
-                instance = Instance(GridMap(case.obstacles), state, case.goals)
-                try:
-                    solution = solve_with_fallback(
-                        instance, self.solvers, self.time_limit, self.node_limit
-                    )
-                except SolverError:
-                    continue  # no label from this state: every solver gave up
-                if solution.makespan > 0:
-                    plan = pad_paths(solution.paths)
+                plan = self._label(case, state, solve_with_fallback, SolverError)
+                if plan is not None and (plan[1:] != plan[:1]).any():
                     datamodule.train_store.add(case.obstacles, plan, case.goals)
                     added += 1
         self.added_cases += added
         pl_module.log("online_expert/failures", float(failures))
         pl_module.log("online_expert/added_cases", float(self.added_cases))
         log.info(
-            "online expert: %d/%d rollouts failed, %d cases added (%d in all), %.1f s",
+            "online expert: %d/%d rollouts failed, %d cases added (%d windowed; %d in all), %.1f s",
             failures,
             len(cases),
             added,
+            self.windowed_labels,
             self.added_cases,
             time.perf_counter() - started,
         )
+
+
+    def _label(self, case: EvalCase, state: np.ndarray, solve, solver_error) -> np.ndarray | None:
+        """The expert's joint plan from ``state`` (``T x N x 2``), or None where it gave up."""
+        from tokf.world import GridMap, Instance, pad_paths
+
+        instance = Instance(GridMap(case.obstacles), state, case.goals)
+        try:
+            return pad_paths(solve(instance, self.solvers, self.time_limit, self.node_limit).paths)
+        except solver_error:
+            if not self.windowed:
+                return None  # no label from this state: every solver gave up
+        from tokf.expert.rhcr import WindowedSolver
+
+        plan = windowed_label(
+            WindowedSolver(case.obstacles), state, case.goals, self.window, self.time_limit
+        )
+        self.windowed_labels += plan is not None
+        return plan
+
+
+def windowed_label(
+    solver, positions: np.ndarray, goals: np.ndarray, window: int, time_limit: float
+) -> np.ndarray | None:
+    """RHCR's windowed PBS from ``positions`` towards ``goals``: the ``window + 1`` joint
+    positions it would execute (``(window + 1) x N x 2``), or None where its search gave up."""
+    from tokf.expert.rhcr import cell_at
+
+    plan = solver.solve(solver.cells(positions), solver.cells(goals), window, time_limit)
+    if not plan.solved:
+        return None
+    cells = [[cell_at(path, k) for path in plan.paths] for k in range(window + 1)]
+    width = solver.width
+    return np.stack(np.divmod(np.array(cells, dtype=np.int64), width), axis=-1)
 
 
 class LifelongExpert(Callback):
@@ -206,7 +249,7 @@ class LifelongExpert(Callback):
     def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
         if (trainer.current_epoch + 1) % self.every_n_epochs:
             return
-        from tokf.expert.rhcr import WindowedSolver, cell_at
+        from tokf.expert.rhcr import WindowedSolver
         from tokf.world.lifelong import goal_timeline
 
         datamodule = trainer.datamodule
@@ -219,17 +262,12 @@ class LifelongExpert(Callback):
         for case, outcome in rollouts:
             solver = WindowedSolver(case.obstacles)
             timeline = goal_timeline(outcome.goals, len(outcome.paths))
-            width = case.obstacles.shape[1]
             for t in self.rng.choice(self.steps, self.states_per_rollout).tolist():
                 positions, goals = outcome.paths[t], timeline[t]
-                plan = solver.solve(
-                    solver.cells(positions), solver.cells(goals), self.window, self.time_limit
-                )
-                if not plan.solved:
+                joint = windowed_label(solver, positions, goals, self.window, self.time_limit)
+                if joint is None:
                     unsolved += 1
                     continue  # no label from this state: the window's search gave up
-                cells = [[cell_at(path, k) for path in plan.paths] for k in range(self.window + 1)]
-                joint = np.stack(np.divmod(np.array(cells, dtype=np.int64), width), axis=-1)
                 if (joint[1:] != joint[:1]).any():
                     datamodule.train_store.add(case.obstacles, joint, goals)
                     added += 1
