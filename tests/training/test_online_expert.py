@@ -4,7 +4,6 @@ the validation score that picks the checkpoint."""
 import numpy as np
 import pytest
 
-from tokf.expert import SolverError, solve_with_fallback
 from tokf.rollout.evaluate import EvalCase
 from tokf.training.callbacks import OnlineExpert, validation_score
 
@@ -34,10 +33,10 @@ def test_windowed_labels_states_cbs_gives_up_on():
     case = _crossing_case()
     # CBS with one node cannot split the root's conflicts: without a fallback no label.
     plain = OnlineExpert(node_limit=1, time_limit=5.0)
-    assert plain._label(case, case.starts, solve_with_fallback, SolverError) is None
+    assert plain.label(case, case.starts) is None
 
     expert = OnlineExpert(node_limit=1, time_limit=5.0, fallback="windowed", window=6)
-    plan = expert._label(case, case.starts, solve_with_fallback, SolverError)
+    plan = expert.label(case, case.starts)
     assert plan.shape == (7, 4, 2)
     assert (plan[0] == case.starts).all()
     assert _conflict_free(plan)
@@ -48,7 +47,7 @@ def test_windowed_labels_states_cbs_gives_up_on():
 def test_cbs_labels_where_it_finishes_and_a_bad_window_is_refused():
     case = _crossing_case()
     expert = OnlineExpert(node_limit=2000, time_limit=5.0, fallback="windowed", window=3)
-    plan = expert._label(case, case.starts, solve_with_fallback, SolverError)
+    plan = expert.label(case, case.starts)
     assert len(plan) > 4  # CBS's whole plan, not a window of 3 steps
     assert (plan[-1] == case.goals).all() and _conflict_free(plan)
     with pytest.raises(ValueError, match="window"):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from lightning.pytorch import Callback, LightningModule, Trainer
@@ -13,6 +14,9 @@ from tokf.rollout.evaluate import EvalCase, result_rows, run_cases, summarize
 from tokf.rollout.execution import Execution
 from tokf.rollout.policy import LearnedPolicy
 from tokf.rollout.rollout import DEADLOCK_WINDOW, CaseOutcome
+
+if TYPE_CHECKING:
+    from tokf.expert.rhcr import WindowedSolver
 
 log = logging.getLogger(__name__)
 SCORE_FLOWTIME_WEIGHT = 0.004  # val/score's tie-break: FI's whole range below one case in 100
@@ -144,8 +148,6 @@ class OnlineExpert(Callback):
     def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
         if (trainer.current_epoch + 1) % self.every_n_epochs:
             return
-        from tokf.expert import SolverError, solve_with_fallback
-
         datamodule = trainer.datamodule
         cases = _epoch_cases(datamodule.train_cases, trainer.current_epoch, self)
         started = time.perf_counter()
@@ -163,7 +165,7 @@ class OnlineExpert(Callback):
             else:
                 states = [_stuck_state(positions, case.makespan_opt or 0)]
             for state in states:
-                plan = self._label(case, state, solve_with_fallback, SolverError)
+                plan = self.label(case, state)
                 if plan is not None and (plan[1:] != plan[:1]).any():
                     datamodule.train_store.add(case.obstacles, plan, case.goals)
                     added += 1
@@ -180,18 +182,21 @@ class OnlineExpert(Callback):
             time.perf_counter() - started,
         )
 
-
-    def _label(self, case: EvalCase, state: np.ndarray, solve, solver_error) -> np.ndarray | None:
-        """The expert's joint plan from ``state`` (``T x N x 2``), or None where it gave up."""
+    def label(self, case: EvalCase, state: np.ndarray) -> np.ndarray | None:
+        """The expert's joint plan from ``state`` towards the case's goals (``T x N x 2``): CBS's
+        (then the fallback's) whole plan, else with ``fallback=windowed`` RHCR's window; None
+        where every solver gave up."""
+        from tokf.expert import SolverError, solve_with_fallback
+        from tokf.expert.rhcr import WindowedSolver
         from tokf.world import GridMap, Instance, pad_paths
 
         instance = Instance(GridMap(case.obstacles), state, case.goals)
         try:
-            return pad_paths(solve(instance, self.solvers, self.time_limit, self.node_limit).paths)
-        except solver_error:
+            solution = solve_with_fallback(instance, self.solvers, self.time_limit, self.node_limit)
+            return pad_paths(solution.paths)
+        except SolverError:
             if not self.windowed:
                 return None  # no label from this state: every solver gave up
-        from tokf.expert.rhcr import WindowedSolver
 
         plan = windowed_label(
             WindowedSolver(case.obstacles), state, case.goals, self.window, self.time_limit
@@ -201,7 +206,7 @@ class OnlineExpert(Callback):
 
 
 def windowed_label(
-    solver, positions: np.ndarray, goals: np.ndarray, window: int, time_limit: float
+    solver: WindowedSolver, positions: np.ndarray, goals: np.ndarray, window: int, time_limit: float
 ) -> np.ndarray | None:
     """RHCR's windowed PBS from ``positions`` towards ``goals``: the ``window + 1`` joint
     positions it would execute (``(window + 1) x N x 2``), or None where its search gave up."""
