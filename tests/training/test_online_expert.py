@@ -6,6 +6,7 @@ import pytest
 
 from tokf.rollout.evaluate import EvalCase
 from tokf.training.callbacks import OnlineExpert, validation_score
+from tokf.world.step import joint_move_conflicts
 
 
 def _crossing_case() -> EvalCase:
@@ -16,17 +17,9 @@ def _crossing_case() -> EvalCase:
     return EvalCase("c", "m", "", obstacles, starts, goals, None, None, 32)
 
 
-def _conflict_free(plan: np.ndarray) -> bool:
-    for t in range(1, len(plan)):
-        here, before = [tuple(p) for p in plan[t]], [tuple(p) for p in plan[t - 1]]
-        if len(set(here)) < len(here):
-            return False  # two robots on one cell
-        moves = {(a, b) for a, b in zip(before, here) if a != b}
-        if any((b, a) in moves for a, b in moves):
-            return False  # two robots swapping
-        if any(abs(np.subtract(a, b)).sum() > 1 for a, b in zip(before, here)):
-            return False  # a jump
-    return True
+def _conflict_free(obstacles: np.ndarray, plan: np.ndarray) -> bool:
+    steps = range(1, len(plan))
+    return not any(joint_move_conflicts(obstacles, plan[t - 1], plan[t]) for t in steps)
 
 
 def test_windowed_labels_states_cbs_gives_up_on():
@@ -39,7 +32,7 @@ def test_windowed_labels_states_cbs_gives_up_on():
     plan = expert.label(case, case.starts)
     assert plan.shape == (7, 4, 2)
     assert (plan[0] == case.starts).all()
-    assert _conflict_free(plan)
+    assert _conflict_free(case.obstacles, plan)
     # the window is long enough for every robot to cross the room: the plan arrives
     assert (plan[-1] == case.goals).all()
 
@@ -49,7 +42,7 @@ def test_cbs_labels_where_it_finishes_and_a_bad_window_is_refused():
     expert = OnlineExpert(node_limit=2000, time_limit=5.0, fallback="windowed", window=3)
     plan = expert.label(case, case.starts)
     assert len(plan) > 4  # CBS's whole plan, not a window of 3 steps
-    assert (plan[-1] == case.goals).all() and _conflict_free(plan)
+    assert (plan[-1] == case.goals).all() and _conflict_free(case.obstacles, plan)
     with pytest.raises(ValueError, match="window"):
         OnlineExpert(fallback="windowed", window=0)
 

@@ -664,7 +664,6 @@ def _crowd_table(inputs: Inputs, eval_data: str, splits: str = "*") -> pd.DataFr
         execution = results.ran_with(results_csv, summary_path)
         rows.append(
             {
-                "setting": summary_path.parent.parent.name,
                 "robots": int(results_csv["num_agents"].iloc[0]),
                 "map": f"{results_csv['height'].iloc[0]}x{results_csv['width'].iloc[0]}",
                 "method": results.method_label(summary_path.parent.name, execution),
@@ -678,7 +677,7 @@ def _crowd_table(inputs: Inputs, eval_data: str, splits: str = "*") -> pd.DataFr
     if not rows:
         return None
     table = pd.DataFrame(rows).sort_values(["robots", "map", "method"])
-    return table.drop(columns="setting").set_index("robots")
+    return table.set_index("robots")
 
 
 def scale_section(inputs: Inputs) -> Section | None:

@@ -148,6 +148,8 @@ class OnlineExpert(Callback):
     def on_train_epoch_end(self, trainer: Trainer, pl_module: LightningModule) -> None:
         if (trainer.current_epoch + 1) % self.every_n_epochs:
             return
+        from tokf.expert.rhcr import WindowedSolver
+
         datamodule = trainer.datamodule
         cases = _epoch_cases(datamodule.train_cases, trainer.current_epoch, self)
         started = time.perf_counter()
@@ -164,8 +166,9 @@ class OnlineExpert(Callback):
                 continue
             else:
                 states = [_stuck_state(positions, case.makespan_opt or 0)]
+            solver = WindowedSolver(case.obstacles) if self.windowed else None  # one per map
             for state in states:
-                plan = self.label(case, state)
+                plan = self.label(case, state, solver)
                 if plan is not None and (plan[1:] != plan[:1]).any():
                     datamodule.train_store.add(case.obstacles, plan, case.goals)
                     added += 1
@@ -182,10 +185,12 @@ class OnlineExpert(Callback):
             time.perf_counter() - started,
         )
 
-    def label(self, case: EvalCase, state: np.ndarray) -> np.ndarray | None:
+    def label(
+        self, case: EvalCase, state: np.ndarray, solver: WindowedSolver | None = None
+    ) -> np.ndarray | None:
         """The expert's joint plan from ``state`` towards the case's goals (``T x N x 2``): CBS's
-        (then the fallback's) whole plan, else with ``fallback=windowed`` RHCR's window; None
-        where every solver gave up."""
+        (then the fallback's) whole plan, else with ``fallback=windowed`` RHCR's window (on
+        ``solver``, the case map's, made here if not given); None where every solver gave up."""
         from tokf.expert import SolverError, solve_with_fallback
         from tokf.expert.rhcr import WindowedSolver
         from tokf.world import GridMap, Instance, pad_paths
@@ -198,9 +203,8 @@ class OnlineExpert(Callback):
             if not self.windowed:
                 return None  # no label from this state: every solver gave up
 
-        plan = windowed_label(
-            WindowedSolver(case.obstacles), state, case.goals, self.window, self.time_limit
-        )
+        solver = solver or WindowedSolver(case.obstacles)
+        plan = windowed_label(solver, state, case.goals, self.window, self.time_limit)
         self.windowed_labels += plan is not None
         return plan
 
