@@ -1,5 +1,5 @@
 # tokf-solve: one MovingAI instance with the expert.
-#   tokf-solve map_file=M scen_file=S num_agents=N out=plan.json [solver=cbs|ecbs] [time_limit=30]
+#   tokf-solve map_file=M scen_file=S num_agents=N out=plan.json [solver=cbs|ecbs|lacam|rhcr] [time_limit=30]
 map_file: null      # default: the map the scenario names, beside it
 scen_file: ???
 num_agents: ???

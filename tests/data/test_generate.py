@@ -10,10 +10,15 @@ import pytest
 from support import data_config
 
 from tokf.data.dataset import load_split, read_manifest
-from tokf.data.generate import DatasetMismatchError, generate_dataset, generate_shard
+from tokf.data.generate import (
+    SOLVER_CODES,
+    DatasetMismatchError,
+    generate_dataset,
+    generate_shard,
+)
 from tokf.data.shards import read_npz, sha256_of, write_npz
 from tokf.data.spec import DatasetSpec, DatasetSpecError
-from tokf.world import check_paths
+from tokf.world import check_paths, joint_move_conflicts
 
 
 def tiny_spec(**changes) -> DatasetSpec:
@@ -63,7 +68,8 @@ def test_configs_compose_into_valid_specs():
         ({"splits": {"train": {"num_map": 3}}}, "split 'train' has unknown keys ['num_map']"),
         ({"splits": {"train": {}}}, "split 'train' has no num_maps"),
         ({"num_agents": 300}, "do not fit"),
-        ({"solver": {"name": "astar"}}, "solver.name must be cbs, ecbs or lacam"),
+        ({"solver": {"name": "astar"}}, "solver.name must be cbs, ecbs, lacam or rhcr"),
+        ({"solver": {"name": "rhcr", "window": 3, "horizon": 5}}, "1 <= horizon <= window"),
         ({"map_kind": "cave"}, "map_kind must be one of"),
         ({"map_kind": "maze", "obstacle_density": 0.8}, "below 0.75"),
     ],
@@ -87,6 +93,24 @@ def test_maze_splits_and_the_fingerprint_of_random_ones():
     assert swapped.fingerprint() != tiny_spec(solver={"name": "lacam"}).fingerprint()
     arrays, _ = generate_shard(swapped, swapped.shards()[0])
     assert arrays["starts"].shape[0] > 0
+    # RHCR's window and horizon: in the fingerprint only where RHCR plans.
+    assert "window" not in random.to_dict()["solver"]
+    rhcr = tiny_spec(solver={"name": "rhcr"})
+    assert rhcr.to_dict()["solver"]["window"] == 10
+    assert rhcr.fingerprint() != tiny_spec(solver={"name": "rhcr", "window": 12}).fingerprint()
+
+
+def test_rhcr_labels_are_valid_plans_no_worse_than_the_lower_bound():
+    spec = tiny_spec(solver={"name": "rhcr", "fallback": "lacam", "window": 4, "horizon": 2})
+    arrays, _ = generate_shard(spec, spec.shards()[0])
+    assert set(arrays["solver"].tolist()) <= {SOLVER_CODES["rhcr"], SOLVER_CODES["lacam"]}
+    assert not arrays["optimal"].any()
+    for case in range(len(arrays["starts"])):
+        obstacles = arrays["maps"][arrays["case_map"][case]]
+        paths = arrays["paths"][case]
+        for before, after in zip(paths, paths[1:]):
+            assert not joint_move_conflicts(obstacles, before, after)
+        assert (paths[-1] == arrays["goals"][case]).all()
 
 
 def test_cases_are_valid_and_optimal(smoke_dataset):

@@ -9,9 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from tokf.expert import solve
+from tokf.expert import SolverError, SolverTimeout, solve
 from tokf.expert.rhcr import WindowedSolver, cell_at, window_conflicts
-from tokf.world import GridMap, joint_move_conflicts, sample_instance
+from tokf.world import GridMap, Instance, check_paths, joint_move_conflicts, sample_instance
 from tokf.world.grid import parse_rows
 
 
@@ -170,3 +170,34 @@ def test_time_limit_is_honoured_and_keeps_a_conflict_free_part():
     assert plan.timed_out and not plan.solved
     kept = [path for path in plan.paths if path is not None]
     assert not window_conflicts(kept, 10)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_rolling_horizon_plan_is_valid_and_ends_on_the_goals(seed):
+    grid, instance = random_case(seed, size=10, agents=16)
+    solution = solve(instance, "rhcr", window=4, horizon=2, time_limit=30.0)
+    assert solution.solver == "rhcr" and not solution.optimal
+    assert solution.lower_bound == instance.lower_bounds().sum() <= solution.sum_of_costs
+    assert solution.sum_of_costs == sum(len(path) - 1 for path in solution.paths)
+    assert check_paths(grid.obstacles, instance.starts, instance.goals, solution.paths) == []
+    # Trailing waits trimmed: each path's last step is onto its goal (or it never moved).
+    for path, goal in zip(solution.paths, instance.goals):
+        assert (path[-1] == goal).all() and (len(path) == 1 or (path[-2] != goal).any())
+
+
+def test_rolling_horizon_agrees_with_cbs_where_the_window_covers_the_plan():
+    grid, instance = random_case(2, size=8, agents=4)
+    assert (
+        solve(instance, "rhcr", window=40, horizon=40).sum_of_costs
+        == solve(instance, "cbs").sum_of_costs
+    )
+
+
+def test_rolling_horizon_gives_up_on_a_livelock_or_a_bad_horizon():
+    # Two robots swapping ends of a dead-end corridor: no plan exists, RHCR waits forever.
+    grid = GridMap(parse_rows(["...."]))
+    instance = Instance(grid, [(0, 0), (0, 3)], [(0, 3), (0, 0)])
+    with pytest.raises(SolverTimeout, match="off their goals after|no conflict-free window"):
+        solve(instance, "rhcr", window=3, horizon=1, time_limit=5.0)
+    with pytest.raises(SolverError, match="1 <= horizon <= window"):
+        solve(random_case(0)[1], "rhcr", window=2, horizon=3)

@@ -33,7 +33,7 @@ from tokf.world.paths import pad_paths
 
 log = logging.getLogger(__name__)
 
-SOLVER_CODES = {"cbs": 0, "ecbs": 1, "lacam": 2}
+SOLVER_CODES = {"cbs": 0, "ecbs": 1, "lacam": 2, "rhcr": 3}
 MANIFEST = "manifest.json"
 
 
@@ -60,6 +60,8 @@ def _solve_case(grid: GridMap, split: SplitSpec, spec: DatasetSpec, rng: np.rand
                 node_limit=settings.node_limit,
                 weight=settings.weight,
                 swap=settings.swap,
+                window=settings.window,
+                horizon=settings.horizon,
             )
         except SolverError as error:
             log.debug("case redraw %d: %s", redraw, error)

@@ -32,6 +32,8 @@ class SolverSettings:
     fallback: str | None = None
     weight: float = 1.1
     swap: bool = False  # LaCAM generates configurations with PIBT with swap (LaCAM2's)
+    window: int = 10  # RHCR: steps each replan makes conflict-free
+    horizon: int = 5  # RHCR: steps executed between replans
 
 
 @dataclass(frozen=True)
@@ -167,13 +169,19 @@ class DatasetSpec:
                     f"split '{split.name}': {split.num_agents} agents do not fit a "
                     f"{split.height}x{split.width} map"
                 )
-        if self.solver.name not in ("cbs", "ecbs", "lacam"):
+        if self.solver.name not in ("cbs", "ecbs", "lacam", "rhcr"):
             raise DatasetSpecError(
-                f"solver.name must be cbs, ecbs or lacam, got {self.solver.name!r}"
+                f"solver.name must be cbs, ecbs, lacam or rhcr, got {self.solver.name!r}"
             )
-        if self.solver.fallback not in (None, "ecbs", "lacam"):
+        if self.solver.fallback not in (None, "ecbs", "lacam", "rhcr"):
             raise DatasetSpecError(
-                f"solver.fallback must be null, ecbs or lacam, got {self.solver.fallback!r}"
+                "solver.fallback must be null, ecbs, lacam or rhcr, "
+                f"got {self.solver.fallback!r}"
+            )
+        if not 1 <= self.solver.horizon <= self.solver.window:
+            raise DatasetSpecError(
+                "solver: RHCR needs 1 <= horizon <= window, got horizon="
+                f"{self.solver.horizon}, window={self.solver.window}"
             )
 
     def shards(self) -> list[ShardSpec]:
@@ -192,6 +200,8 @@ class DatasetSpec:
                 del split["map_kind"]
         if not config["solver"]["swap"]:  # likewise datasets made before LaCAM's swap
             del config["solver"]["swap"]
+        if "rhcr" not in (config["solver"]["name"], config["solver"]["fallback"]):
+            del config["solver"]["window"], config["solver"]["horizon"]  # and before RHCR
         return config
 
     def fingerprint(self) -> str:

@@ -1,5 +1,7 @@
 """The expert of SPEC §4: optimal CBS (with CBSH2-style improvements), bounded ECBS, and
-LaCAM for instances of hundreds to thousands of agents (complete, not optimal).
+LaCAM for instances of hundreds to thousands of agents (complete, not optimal), and RHCR's
+rolling windowed PBS executed to the end (``solver="rhcr"``: plans close to the lower bound in
+dense crowds, incomplete).
 
 >>> solution = solve(instance, solver="cbs", time_limit=30.0)   # doctest: +SKIP
 >>> solution = solve_with_fallback(instance, ["cbs", "ecbs"], node_limit=2000)  # doctest: +SKIP
@@ -24,7 +26,7 @@ from tokf.world.instance import Instance
 
 log = logging.getLogger(__name__)
 
-SOLVERS = ("cbs", "ecbs", "lacam")
+SOLVERS = ("cbs", "ecbs", "lacam", "rhcr")
 
 # solve_fitting's budget for CBS. Its root alone (an A* per agent, then the conflicts among
 # them) grows with the team: at a thousand robots it takes longer than LaCAM's whole plan, so
@@ -53,6 +55,8 @@ def solve(
     node_limit: int | None = None,
     weight: float = 1.1,
     swap: bool = False,
+    window: int = 10,
+    horizon: int = 5,
 ) -> Solution:
     """Plan conflict-free paths for every agent of ``instance``.
 
@@ -62,6 +66,9 @@ def solve(
     :class:`SolverTimeout` when ``time_limit`` seconds of wall clock or ``node_limit``
     high-level expansions pass without a solution. ``swap`` (LaCAM only): its configurations
     come from PIBT with swap (:class:`tokf.world.pibt.SwapGuide`), LaCAM2's generator.
+    ``"rhcr"``: RHCR's windowed PBS (``window`` steps conflict-free, ``horizon`` executed, then
+    replanned) run until every agent is on its goal
+    (:func:`tokf.expert.rhcr.solve_rolling_horizon`; ``node_limit`` does not apply).
     """
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
@@ -71,6 +78,10 @@ def solve(
         from tokf.expert.lacam import solve_lacam
 
         return solve_lacam(instance, time_limit=time_limit, node_limit=node_limit, swap=swap)
+    if solver == "rhcr":
+        from tokf.expert.rhcr import solve_rolling_horizon
+
+        return solve_rolling_horizon(instance, window, horizon, time_limit)
     started = time.perf_counter()
     limit = math.inf if time_limit is None else float(time_limit)
     space = SearchSpace(instance)
@@ -127,6 +138,8 @@ def solve_with_fallback(
     node_limit: int | None = None,
     weight: float = 1.1,
     swap: bool = False,
+    window: int = 10,
+    horizon: int = 5,
 ) -> Solution:
     """The plan of the first of ``solvers`` that finds one, each tried in turn with the same
     budget and options (see :func:`solve`); the solution's ``solver`` names the one that did.
@@ -150,6 +163,8 @@ def solve_with_fallback(
                 node_limit=node_limit,
                 weight=weight,
                 swap=swap,
+                window=window,
+                horizon=horizon,
             )
         except SolverError as error:
             failures.append(error)

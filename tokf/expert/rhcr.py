@@ -35,6 +35,7 @@ distinct (lifelong goals are drawn independently). NumPy and the standard librar
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,7 +43,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from tokf.expert.astar import ConflictTable, ConstraintTable, SearchSpace, space_time_astar
+from tokf.expert.solution import Solution, SolverError, SolverTimeout
 from tokf.world.grid import ACTIONS, distance_field
+from tokf.world.instance import Instance
 
 Path = tuple[int, ...]
 
@@ -460,3 +463,72 @@ class WindowedSolver:
 
 def _cost(paths: Sequence[Path]) -> int:
     return sum(len(path) - 1 for path in paths)
+
+
+def solve_rolling_horizon(
+    instance: Instance,
+    window: int = 10,
+    horizon: int = 5,
+    time_limit: float | None = 30.0,
+    max_steps: int | None = None,
+) -> Solution:
+    """RHCR's one-shot plan as an expert's (``solver="rhcr"``): windowed PBS for every robot
+    from where they stand, ``horizon`` steps of it executed, replanned, until every robot
+    stands on its goal at once.
+
+    Each executed stretch is conflict-free (PBS resolves the first ``window >= horizon`` steps),
+    so the whole is a plan under SPEC §1's rules; its cost is what RHCR executes, not an optimum
+    (``optimal=False``, no bound; ``lower_bound`` is the sum of shortest-path lengths). It is
+    the planner that measured 1.10 x that bound at 150 robots on 32x32 where LaCAM's plans are
+    1.48 x. Raises :class:`SolverTimeout` when a replan's PBS finds no conflict-free window (the
+    rollout's RHCR would hand those robots to PIBT; a label set wants whole plans), when
+    ``time_limit`` seconds pass, or after ``max_steps`` steps (default ``4 (H + W)``: RHCR can
+    livelock where robots wait for each other's goals).
+    """
+    if not 1 <= horizon <= window:
+        raise SolverError(f"rhcr: need 1 <= horizon <= window, got {horizon} and {window}")
+    started = time.perf_counter()
+    deadline = started + (float("inf") if time_limit is None else float(time_limit))
+    solver = WindowedSolver(instance.grid.obstacles)
+    if max_steps is None:
+        max_steps = 4 * (solver.height + solver.width)
+    goals = solver.cells(instance.goals)
+    trajectory = [solver.cells(instance.starts)]  # joint cells, step by step
+    nodes = calls = 0
+    while trajectory[-1] != goals:
+        if len(trajectory) > max_steps:
+            raise SolverTimeout(f"rhcr: robots still off their goals after {max_steps} steps")
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            raise SolverTimeout(f"rhcr: unsolved within {time_limit:g} s")
+        plan = solver.solve(trajectory[-1], goals, window, left)
+        nodes, calls = nodes + plan.high_level_nodes, calls + plan.low_level_calls
+        if not plan.solved:
+            raise SolverTimeout(
+                f"rhcr: windowed PBS found no conflict-free window at step {len(trajectory) - 1}"
+            )
+        for t in range(1, horizon + 1):
+            trajectory.append([cell_at(path, t) for path in plan.paths])
+            if trajectory[-1] == goals:
+                break
+    joint = np.array(trajectory, dtype=np.int64)  # T x N, T - 1 steps
+    off_goal = joint != np.array(goals, dtype=np.int64)
+    # Each robot's cost: its last arrival (after it, it stays; trailing waits are trimmed).
+    costs = np.where(off_goal.any(axis=0), len(joint) - np.argmax(off_goal[::-1], axis=0), 0)
+    paths = [
+        np.stack(np.divmod(joint[: cost + 1, agent], solver.width), axis=-1)
+        for agent, cost in enumerate(costs.tolist())
+    ]
+    return Solution(
+        paths=paths,
+        sum_of_costs=int(costs.sum()),
+        makespan=int(costs.max(initial=0)),
+        solver="rhcr",
+        optimal=False,
+        suboptimality_bound=math.inf,
+        lower_bound=int(instance.lower_bounds().sum()),
+        runtime_s=time.perf_counter() - started,
+        high_level_nodes=nodes,
+        low_level_expansions=0,
+        stats={"low_level_calls": calls, "window": window, "horizon": horizon},
+    )
