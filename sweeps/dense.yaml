@@ -1,17 +1,19 @@
-# Dense crowds (issue 19): the best shipped planner beside the same execution fed PIBT's BFS
-# distances (no_learning), its network alone (paper: argmax + the naive shield) with PIBT under
-# paper beside it, greedy PIBT, LaCAM's own plan and tokf's RHCR (the centralized anchors:
-# RHCR's windows are recipe=dense's labels), on data=dense's
-# test splits (500 robots on 50x50, 150 on 32x32). The valid_* splits are for choosing: run them
-# with 'hydra.sweeper.grid_params.split=valid_050_0500,valid_032_0150'.
+# Dense crowds (issue 19): the dense planner (tokf_sage_k3_ctg_dense: recipe=dense on
+# RHCR-labelled crowds) and the best shipped planner (tokf_sage_k3_ctg_mixed), each beside the
+# same execution fed PIBT's BFS distances (no_learning under that execution) and its network
+# alone (paper: argmax + the naive shield), with greedy PIBT under paper and under pibt, LaCAM's
+# plan and tokf's RHCR (the centralized anchors: RHCR's plans are recipe=dense's labels), on
+# data=dense's test splits (500 robots on 50x50, 150 on 32x32). The valid_* splits are for
+# choosing: run them with 'hydra.sweeper.grid_params.split=valid_050_0500,valid_032_0150'.
 #   tokf-generate data=dense
 #   tokf-evaluate --config-dir sweeps --config-name dense
 #   tokf-report                                     # -> the "Dense crowds" table
 # Each job writes outputs/eval/dense/<split>/<policy>-<execution>/ (the expert: expert-default).
-# Choices (docs/selection.md), made on the valid_* splits 2026-12-21: the execution stays the
-# best model's own (k = 3, until goal; k = 6 / 12, no until-goal and distance_weight 0.5-4 within
-# 2 points of it), and recipe=dense's weights after its third epoch (docs/findings.md, "Dense
-# crowds"), run here as policy=<that checkpoint>.
+# Choices (docs/selection.md), made on the valid_* splits 2026-12-21: the dense planner's
+# execution is pibt_give_way_make_way_unstuck3 (a looping robot ranks greedily for a step, not
+# until its goal: 2-3 points shorter paths for the learned ranking at 500 robots, none for
+# no_learning), its weights the run's own best.ckpt (epoch 3 of 5; epochs 3-5 within a standard
+# error of each other on the valid splits: docs/findings.md, "Dense crowds").
 defaults:
   - evaluate
   - _self_
@@ -34,5 +36,7 @@ hydra:
     grid_params:
       split: test_050_0500,test_032_0150
     list_params:  # zipped: one job per (policy, execution), on every split; slowest first
-      policy: [tokf_sage_k3_ctg_mixed, tokf_sage_k3_ctg_mixed, no_learning, pibt, pibt, expert, rhcr]
-      execution: [default, paper, default, paper, pibt, default, default]
+      policy: [tokf_sage_k3_ctg_dense, tokf_sage_k3_ctg_dense, no_learning,
+               tokf_sage_k3_ctg_mixed, tokf_sage_k3_ctg_mixed, no_learning, pibt, pibt, expert, rhcr]
+      execution: [default, paper, pibt_give_way_make_way_unstuck3,
+                  default, paper, default, paper, pibt, default, default]

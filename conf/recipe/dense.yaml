@@ -1,15 +1,19 @@
 # @package _global_
 # Training for dense crowds (issue 19): the cost-to-go channel as recipe=ctg, deployed one-shot
 # under the best planner's execution (argmax, PIBT with give way, swap, make way, until goal),
-# and DAgger where CBS gives up: every visited state drawn from the policy's own rollouts is
-# labelled by RHCR's windowed PBS (w = 10 steps, conflict-free; one-shot goals), the plans that
-# measured 1.10 x the lower bound at 150 robots on 32x32 where LaCAM's are 1.50 x. Fine-tune
-# the best model:
+# on data=dense_train (RHCR's plans executed to the end: 1.14x the lower bound at 150 robots
+# where LaCAM's are 1.46x), and DAgger where CBS gives up: every visited state drawn from the
+# policy's own rollouts is labelled by RHCR's windowed PBS (w = 10 steps, conflict-free;
+# one-shot goals). The shipped tokf_sage_k3_ctg_dense is this fine-tune of the best model:
 #   tokf-generate data=dense_train
 #   tokf-train experiment=cpu data_name=dense_train recipe=dense model=tokf_sage model.hops=3 \
 #       init_from=tokf_sage_k3_ctg_mixed callbacks.online_expert.num_cases=120 \
-#       callbacks.rollout_validation.num_cases=20
-# (experiment=... sets the epochs and the online expert's and validation's case counts)
+#       callbacks.rollout_validation.num_cases=20 trainer.max_epochs=5 \
+#       run_name=dense-tokf_sage-k3-rhcr
+# (82 minutes on 2 cores; experiment=... sets the online expert's and validation's case counts),
+# then tokf-zoo 'jobs=outputs/runs/dense-tokf_sage-k3-rhcr/hydra' name_suffix=_dense
+#   execution=pibt_give_way_make_way_unstuck3 test_instances=outputs/data/dense/test_032_0150
+# (the execution chosen on data=dense's valid splits: docs/findings.md, "Dense crowds").
 defaults:
   - override /execution: pibt_give_way_make_way_until_goal
 recipe_suffix: -dense

@@ -109,6 +109,7 @@ def test_zoo_export_evaluates_and_cards_each_model(swept):
     ]
     index = (swept / "zoo" / "README.md").read_text()
     assert "| `tokf_sage_k3` |" in index and "| `sage_k3` |" in index
+    assert "| test set |" in index and "| smoke/test |" in index  # which set each row tested on
     card = json.loads((swept / "zoo" / "tokf_sage_k3.json").read_text())
     assert list(card) == [
         "name", "command", "execution", "run_dir", "config", "training", "history", "test"

@@ -56,6 +56,12 @@ METHODS: dict[str, Method] = {
     "tokf_sage_k3_ctg_mixed": Method(
         "TOKF-GraphSAGE (K=3) + cost-to-go, fine-tuned on crowds", "tokf_sage", 3
     ),
+    # recipe=dense: the mixed model fine-tuned on RHCR-labelled dense crowds (issue 19).
+    "tokf_sage_k3_ctg_dense": Method(
+        "TOKF-GraphSAGE (K=3) + cost-to-go, fine-tuned on dense crowds (RHCR's labels)",
+        "tokf_sage",
+        3,
+    ),
 }
 # The paper's comparison (its figures' methods), apart from the planners added since.
 PAPER_METHODS = (
