@@ -16,6 +16,8 @@ out_dir: tokf/zoo
 names: null                          # null: every finished run; or a list of shipped names
 experiment_name: cpu                 # only runs of this experiment_name (null: any)
 name_suffix: ""                      # appended to every name, e.g. _long for cpu_long runs
+checkpoint: best                     # best: the run's policy.pt (best.ckpt); or a checkpoint of
+                                     # its checkpoints/ (last: the final epoch), chosen on held-out data
 test_instances: outputs/data/cpu/test  # null: no test evaluation on the cards
 eval_dir: outputs/eval/zoo-test
 threads: null

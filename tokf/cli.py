@@ -336,6 +336,7 @@ def zoo(cfg: DictConfig) -> None:
         experiment=cfg.experiment_name,
         name_suffix=cfg.get("name_suffix") or "",
         execution=OmegaConf.to_container(cfg.execution, resolve=True),
+        checkpoint=cfg.checkpoint,
     )
     log.info("%d models written to %s", len(written), cfg.out_dir)
 

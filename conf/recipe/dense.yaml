@@ -14,6 +14,13 @@
 # then tokf-zoo 'jobs=outputs/runs/dense-tokf_sage-k3-rhcr/hydra' name_suffix=_dense
 #   execution=pibt_give_way_make_way_unstuck3 test_instances=outputs/data/dense/test_032_0150
 # (the execution chosen on data=dense's valid splits: docs/findings.md, "Dense crowds").
+# Its second stage, tokf_sage_k3_ctg_dense_all: two epochs on every case, no online expert:
+#   tokf-train experiment=cpu data_name=dense_train recipe=dense model=tokf_sage model.hops=3 \
+#       init_from=tokf_sage_k3_ctg_dense online_expert=false datamodule.max_train_cases=null \
+#       trainer.max_epochs=2 module.lr=1e-4 callbacks.rollout_validation.num_cases=20 \
+#       run_name=dense-tokf_sage-k3-rhcr-sup
+# then tokf-zoo ... name_suffix=_dense_all checkpoint=last (its last epoch, chosen on data=dense's
+# valid splits).
 defaults:
   - override /execution: pibt_give_way_make_way_until_goal
 recipe_suffix: -dense

@@ -7,6 +7,7 @@ import json
 import shutil
 
 import pytest
+import torch
 from support import run
 
 from tokf.rollout.execution import Execution
@@ -171,6 +172,23 @@ def test_zoo_export_evaluates_and_cards_each_model(swept):
     ]
     card = json.loads((swept / "zoo-long" / "sage_k3_long.json").read_text())
     assert card["name"] == "sage_k3_long" and "test" not in card
+    assert card["training"]["shipped_checkpoint"] == "checkpoints/best.ckpt"
+
+    # another checkpoint than the best, chosen on held-out data: its weights ship, the card says
+    result = run("tokf-zoo", f"jobs={swept}/sweep/*", f"out_dir={swept}/zoo-last",
+                 "test_instances=null", "experiment_name=smoke", "names=[sage_k3]",
+                 "checkpoint=last", "progress=false")
+    assert result.returncode == 0, result.stderr[-3000:]
+    card = json.loads((swept / "zoo-last" / "sage_k3.json").read_text())
+    assert card["training"]["shipped_checkpoint"] == "checkpoints/last.ckpt"
+    last = read_policy_payload(swept / "runs" / "smoke-sage-k3" / "checkpoints" / "last.ckpt")
+    shipped = read_policy_payload(swept / "zoo-last" / "sage_k3.pt")
+    assert all(torch.equal(last["state_dict"][k], v) for k, v in shipped["state_dict"].items())
+    result = run("tokf-zoo", f"jobs={swept}/sweep/*", f"out_dir={swept}/zoo-none",
+                 "test_instances=null", "experiment_name=smoke", "checkpoint=epoch9",
+                 "progress=false")
+    assert result.returncode != 0 and "has no checkpoint 'epoch9'" in result.stderr
+    assert not (swept / "zoo-none").exists()  # checked before anything is written
 
 
 def test_zoo_export_ships_the_chosen_execution(swept):

@@ -62,6 +62,11 @@ METHODS: dict[str, Method] = {
         "tokf_sage",
         3,
     ),
+    "tokf_sage_k3_ctg_dense_all": Method(
+        "TOKF-GraphSAGE (K=3) + cost-to-go, dense crowds, + 2 epochs on all RHCR's labels",
+        "tokf_sage",
+        3,
+    ),
 }
 # The paper's comparison (its figures' methods), apart from the planners added since.
 PAPER_METHODS = (

@@ -169,6 +169,7 @@ def export_zoo(
     experiment: str | None = None,
     name_suffix: str = "",
     execution: Execution | Mapping | str | None = None,
+    checkpoint: str = "best",
 ) -> list[Path]:
     """Write each finished run's policy to ``<zoo_dir>/<name>.pt`` with its JSON card.
 
@@ -178,26 +179,35 @@ def export_zoo(
     appended to every name (``_long`` for ``experiment=cpu_long`` runs shipped beside the
     ``cpu`` ones). ``execution`` (a preset's name, settings or an :class:`Execution`; what it
     leaves unset, the run's own): the execution the shipped files carry, chosen on held-out
-    data; the test runs under it.
+    data; the test runs under it. ``checkpoint``: the weights shipped, ``best`` (the run's
+    ``policy.pt``: its ``best.ckpt`` by ``val/score``) or the name of a checkpoint in the run's
+    ``checkpoints/`` (``last``: the final epoch), chosen on held-out data; the card's
+    ``training.shipped_checkpoint`` says which.
     """
     zoo_dir = Path(zoo_dir)
-    runs = find_runs(jobs)  # before any write: a bad glob leaves nothing behind
+    runs = {  # before any write: a bad glob leaves nothing behind
+        out_dir: run
+        for out_dir, run in find_runs(jobs).items()
+        if (names is None or zoo_name(run["config"]["model"], run["config"].get("world")) in names)
+        and (experiment is None or run["config"].get("experiment_name") == experiment)
+    }
+    for out_dir in runs:  # likewise a checkpoint a run lacks
+        _shipped_file(out_dir, checkpoint)
     zoo_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for out_dir, run in runs.items():
         config = run["config"]
-        name = zoo_name(config["model"], config.get("world"))
-        if names is not None and name not in names:
-            continue
-        if experiment is not None and config.get("experiment_name") != experiment:
-            continue
-        name += name_suffix
-        policy = read_policy_payload(Path(out_dir) / "policy.pt")
+        name = zoo_name(config["model"], config.get("world")) + name_suffix
+        policy = read_policy_payload(_shipped_file(out_dir, checkpoint))
         carried = policy.get("execution")
         if Execution.changes(execution):  # else the run's own, as training wrote it
             carried = Execution.from_dict(carried).override(execution).to_dict()
         training = json.loads((Path(out_dir) / "run.json").read_text())
         training["best_checkpoint"] = run_relative(training.get("best_checkpoint"), out_dir)
+        shipped = f"checkpoints/{checkpoint}.ckpt"
+        if checkpoint == "best":
+            shipped = training["best_checkpoint"]
+        training["shipped_checkpoint"] = shipped
         card = {
             "name": name,
             "command": single_run_command(config, run["overrides"]),
@@ -235,6 +245,15 @@ def export_zoo(
         )
     write_index(zoo_dir)
     return written
+
+
+def _shipped_file(out_dir: str, checkpoint: str) -> Path:
+    """The run's file whose weights ship: ``policy.pt`` (best) or ``checkpoints/<name>.ckpt``."""
+    name = "policy.pt" if checkpoint == "best" else f"checkpoints/{checkpoint}.ckpt"
+    path = Path(out_dir) / name
+    if not path.is_file():
+        raise FileNotFoundError(f"run {out_dir} has no checkpoint {checkpoint!r} ({path})")
+    return path
 
 
 # The index's columns and their alignment: words left, numbers right.
