@@ -1,9 +1,9 @@
 # Training where crowds are dense (issue 19): 150 robots on 32x32 and 64 on 20x20 random maps
 # (10 % obstacles), 48 robots in 20x20 mazes; maps of their own (no test set's, none of POGEMA's
-# episodes). Labelled by RHCR executed to the end (windowed PBS, w = 10, h = 5): 1.10 x the
-# lower bound at 150 robots where LaCAM's plans are 1.45 x; where RHCR livelocks (about a
-# third of the cases) LaCAM plans the case (the manifest's solver counts, and its cost over the
-# lower bound per split). recipe=dense adds DAgger: the states the policy visits, labelled by
+# episodes). Labelled by RHCR executed to the end (windowed PBS, w = 10, h = 5): 1.14 x the
+# lower bound at 150 robots where LaCAM's plans are 1.46 x; where RHCR livelocks (75 of the 320
+# cases, half the mazes) LaCAM plans the case (the manifest's solver counts, and its cost over
+# the lower bound per split). recipe=dense adds DAgger: the states the policy visits, labelled by
 # RHCR's windows (callbacks.online_expert.fallback=windowed).
 #   tokf-generate data=dense_train
 name: dense_train

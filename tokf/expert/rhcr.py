@@ -3,7 +3,8 @@
 Windowed MAPF: a path for every robot such that no two conflict (vertex, swap) in the first
 ``window`` steps; beyond the window each robot's path is its own shortest path to its goal,
 the others ignored. The rolling-horizon loop around it (plan ``w`` steps, execute ``h``,
-replan) is :mod:`tokf.rollout.rhcr`.
+replan) is :mod:`tokf.rollout.rhcr` as a policy (PIBT for the robots a replan leaves unplanned),
+and :func:`solve_rolling_horizon` as an expert's whole plan (no fallback: it gives up instead).
 
 Within the window the rules are SPEC §1's with the goal-staying rule cut at the window: a robot
 whose path ends stays on its last cell (its goal) until the window ends, so the others keep off
