@@ -176,11 +176,16 @@ def test_zoo_export_evaluates_and_cards_each_model(swept):
 
     # another checkpoint than the best, chosen on held-out data: its weights ship, the card says
     result = run("tokf-zoo", f"jobs={swept}/sweep/*", f"out_dir={swept}/zoo-last",
-                 "test_instances=null", "experiment_name=smoke", "names=[sage_k3]",
-                 "checkpoint=last", "progress=false")
+                 f"test_instances={swept}/smoke/test", f"eval_dir={swept}/zoo-last-test",
+                 "experiment_name=smoke", "names=[sage_k3]", "checkpoint=last",
+                 "progress=false")
     assert result.returncode == 0, result.stderr[-3000:]
     card = json.loads((swept / "zoo-last" / "sage_k3.json").read_text())
     assert card["training"]["shipped_checkpoint"] == "checkpoints/last.ckpt"
+    # the card's test is of the weights that ship, not of the run's best
+    tested = json.loads((swept / "zoo-last-test" / "sage_k3" / "summary.json").read_text())
+    assert tested["policy"].endswith("smoke-sage-k3/checkpoints/last.ckpt")
+    assert card["test"]["success_rate"] == tested["success_rate"]
     last = read_policy_payload(swept / "runs" / "smoke-sage-k3" / "checkpoints" / "last.ckpt")
     shipped = read_policy_payload(swept / "zoo-last" / "sage_k3.pt")
     assert all(torch.equal(last["state_dict"][k], v) for k, v in shipped["state_dict"].items())

@@ -495,6 +495,8 @@ def solve_rolling_horizon(
         max_steps = 4 * (solver.height + solver.width)
     goals = solver.cells(instance.goals)
     trajectory = [solver.cells(instance.starts)]  # joint cells, step by step
+    # The goals' BFS fields, which the windowed solver keeps for its heuristic anyway.
+    lower_bound = sum(solver.distances(g)[s] for s, g in zip(trajectory[0], goals))
     nodes = calls = 0
     while trajectory[-1] != goals:
         if len(trajectory) > max_steps:
@@ -527,7 +529,7 @@ def solve_rolling_horizon(
         solver="rhcr",
         optimal=False,
         suboptimality_bound=math.inf,
-        lower_bound=int(instance.lower_bounds().sum()),
+        lower_bound=int(lower_bound),
         runtime_s=time.perf_counter() - started,
         high_level_nodes=nodes,
         low_level_expansions=0,

@@ -198,16 +198,18 @@ def export_zoo(
     for out_dir, run in runs.items():
         config = run["config"]
         name = zoo_name(config["model"], config.get("world")) + name_suffix
-        policy = read_policy_payload(_shipped_file(out_dir, checkpoint))
+        shipped_file = _shipped_file(out_dir, checkpoint)
+        policy = read_policy_payload(shipped_file)
         carried = policy.get("execution")
         if Execution.changes(execution):  # else the run's own, as training wrote it
             carried = Execution.from_dict(carried).override(execution).to_dict()
         training = json.loads((Path(out_dir) / "run.json").read_text())
         training["best_checkpoint"] = run_relative(training.get("best_checkpoint"), out_dir)
-        shipped = f"checkpoints/{checkpoint}.ckpt"
-        if checkpoint == "best":
-            shipped = training["best_checkpoint"]
-        training["shipped_checkpoint"] = shipped
+        training["shipped_checkpoint"] = (
+            training["best_checkpoint"]  # policy.pt holds the best checkpoint's weights
+            if checkpoint == "best"
+            else shipped_file.relative_to(out_dir).as_posix()
+        )
         card = {
             "name": name,
             "command": single_run_command(config, run["overrides"]),
@@ -218,8 +220,8 @@ def export_zoo(
             "history": epoch_history(out_dir),
         }
         if test_instances is not None:
-            summary = evaluate_policy(
-                str(Path(out_dir) / "policy.pt"),
+            summary = evaluate_policy(  # the weights that ship, not the run's best
+                str(shipped_file),
                 test_instances,
                 Path(eval_dir) / name,
                 progress=progress,
