@@ -11,7 +11,7 @@ import yaml
 from support import REPO, run
 
 from tokf.report.results import METHODS
-from tokf.rollout.execution import Execution
+from tokf.rollout.execution import Execution, preset
 
 SWEEPS = REPO / "sweeps"
 TRAINING = [
@@ -24,6 +24,7 @@ TRAINING = [
     "ablation_theta_init",
     "ablation_weighting",
     "seeds",
+    "comm_dense",
 ]
 EVALUATION = ["fig5_6", "no_learning", "fig9", "table2", "levers", "scale", "dense"]
 SUITES = ["pogema_no_learning"]
@@ -40,7 +41,8 @@ def composed(command: str, name: str) -> dict:
 def test_every_sweep_file_is_listed_here():
     files = {p.stem for p in SWEEPS.glob("*.yaml")} - {"train_base"}
     selection = {"execution_select", "pogema_select"}
-    assert files == set(TRAINING) | set(EVALUATION) | set(SUITES) | {"seeds_eval"} | selection
+    studies = {"seeds_eval", "comm_dense_eval"}  # each evaluates its own training sweep's runs
+    assert files == set(TRAINING) | set(EVALUATION) | set(SUITES) | studies | selection
 
 
 def test_execution_parameters_are_selected_on_validation_maps():
@@ -67,15 +69,32 @@ def test_pogema_settings_are_selected_on_episodes_no_test_run_sees():
     assert job["out_dir"].startswith("outputs/eval/select_pogema/")  # where the report reads
 
 
-def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():
-    train = composed("tokf-train", "seeds")
-    evaluate = composed("tokf-evaluate", "seeds_eval")
+def trained_runs(train: dict, prefix: str) -> list[str]:
+    """The run names a seeded training sweep's zipped lists make, in order."""
     lists = train["hydra"]["sweeper"]["list_params"]
     graphs = [
         yaml.safe_load((REPO / "conf" / "model" / f"{m}.yaml").read_text())["graph"]
         for m in lists["model"]
     ]
-    runs = [f"cpu-{g}-k{k}-seed{s}" for g, k, s in zip(graphs, lists["model.hops"], lists["seed"])]
+    return [
+        f"{prefix}-{g}-k{k}-seed{s}" for g, k, s in zip(graphs, lists["model.hops"], lists["seed"])
+    ]
+
+
+def evaluated_runs(evaluate: dict, prefix: str) -> set[str]:
+    """The run names a seeded evaluation sweep reads (its graph/hops lists x train seeds)."""
+    lists, grid = (evaluate["hydra"]["sweeper"][k] for k in ("list_params", "grid_params"))
+    return {
+        f"{prefix}-{g}-k{k}-seed{s}"
+        for g, k in zip(lists["graph"], lists["hops"])
+        for s in str(grid["train_seed"]).split(",")
+    }
+
+
+def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():
+    train = composed("tokf-train", "seeds")
+    evaluate = composed("tokf-evaluate", "seeds_eval")
+    runs = trained_runs(train, "cpu")
     trained = set(runs)
     assert len(runs) == len(trained)
     # The claims' runs (TOKF and GraphSAGE, every K and seed) come before the context's.
@@ -83,17 +102,36 @@ def test_the_seeds_evaluation_reads_every_run_the_seeds_sweep_trains():
     assert runs[: len(claims)] == claims and len(claims) == 18
     assert train["run_name"].endswith("-seed${seed}")
     assert train["execution"]["action_selection"] == "sample" and train["recipe_suffix"] == ""
-    e_lists, e_grid = (evaluate["hydra"]["sweeper"][k] for k in ("list_params", "grid_params"))
-    evaluated = {
-        f"cpu-{g}-k{k}-seed{s}"
-        for g, k in zip(e_lists["graph"], e_lists["hops"])
-        for s in str(e_grid["train_seed"]).split(",")
-    }
-    assert evaluated == trained and len(trained) == 24
+    e_grid = evaluate["hydra"]["sweeper"]["grid_params"]
+    assert evaluated_runs(evaluate, "cpu") == trained and len(trained) == 24
     assert evaluate["run"] == "${experiment}-${graph}-k${hops}-seed${train_seed}"
     assert set(e_grid["execution"].split(",")) == {"paper", "sample"}
     out_dir = evaluate["out_dir"]
     assert "${run}" in out_dir and "${hydra:runtime.choices.execution}" in out_dir
+
+
+def test_the_communication_study_evaluates_every_run_beside_its_no_learning_row():
+    train = composed("tokf-train", "comm_dense")
+    evaluate = composed("tokf-evaluate", "comm_dense_eval")
+    runs = trained_runs(train, "comm_dense")
+    trained = set(runs)
+    assert len(trained) == len(runs) == 15  # 5 families x 3 seeds
+    assert {run.split("-")[1] for run in runs} == {"tokf_sage", "sage", "gso", "gat", "none"}
+    # Alike but for the family: from scratch, no online expert, the cost-to-go channel.
+    assert train["init_from"] is None and train["online_expert"] is False
+    assert train["world"]["cost_to_go"] is True and train["data_name"] == "dense_train"
+    e_grid = evaluate["hydra"]["sweeper"]["grid_params"]
+    assert evaluated_runs(evaluate, "comm_dense") == trained
+    assert evaluate["run"] == "comm_dense-${graph}-k${hops}-seed${train_seed}"
+    assert evaluate["out_dir"].startswith("outputs/eval/comm_dense/${split}/${run}-")
+    # Under the dense planner's execution, on the test splits sweeps/dense.yaml runs no_learning
+    # under it too (the report's counterpart rows).
+    (execution,) = str(e_grid["execution"]).split(",")
+    assert Execution.from_dict(preset(execution)) == card_execution("tokf_sage_k3_ctg_dense_all")
+    dense = composed("tokf-evaluate", "dense")["hydra"]["sweeper"]
+    assert set(e_grid["split"].split(",")) == set(dense["grid_params"]["split"].split(","))
+    dense_lists = dense["list_params"]
+    assert ("no_learning", execution) in set(zip(dense_lists["policy"], dense_lists["execution"]))
 
 
 @pytest.mark.parametrize("name", TRAINING)

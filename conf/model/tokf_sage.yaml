@@ -13,6 +13,7 @@ weighted_layers: first   # where the weighting applies: first | all | last
 theta_towards: 0.5
 theta_backwards: 0.5
 head_hidden: []
+attention_heads: 1       # graph=gat only (conf/model/gat.yaml)
 # Two departures from SPEC §3's literal layer, both measured (README, "Models"): GraphSAGE's
 # own self/neighbour split (as PyG's and DGL's SAGEConv), and no ReLU on the last layer's
 # 7-d output (a ReLU there zeroes half of what the linear head reads).

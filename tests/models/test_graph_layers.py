@@ -250,3 +250,29 @@ def test_large_graphs_aggregate_as_one_sparse_product_with_the_same_result(
     assert torch.allclose(per_edge, sparse, atol=1e-6)
     conv(x, edge_index, towards).sum().backward()  # training keeps the per-edge messages
     assert conv.theta_towards.grad is not None
+
+
+def test_attention_reads_the_neighbours_and_the_half_plane() -> None:
+    edge_index, towards = random_graph(12, 40)
+    torch.manual_seed(0)
+    x = torch.randn(12, 8)
+    stack = GraphStack("gat", in_dim=8, hidden_dim=8, out_dim=4, hops=2).eval()
+    out = stack(x, edge_index, towards)
+    assert out.shape == (12, 4) and torch.isfinite(out).all()
+    # A receiver's output moves with a neighbour's knowledge and with the half-plane flag.
+    target = int(edge_index[1, 0])
+    moved = x.clone()
+    moved[int(edge_index[0, 0])] += 1.0
+    assert not torch.allclose(stack(moved, edge_index, towards)[target], out[target])
+    assert not torch.allclose(stack(x, edge_index, ~towards), out)
+    # Without edges each robot attends to itself alone.
+    alone = stack(x, torch.zeros(2, 0, dtype=torch.long), torch.zeros(0, dtype=torch.bool))
+    torch.testing.assert_close(alone[:3], stack(x[:3], torch.zeros(2, 0, dtype=torch.long),
+                                                torch.zeros(0, dtype=torch.bool)))
+    (stack(x, edge_index, towards) ** 2).sum().backward()
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in stack.parameters())
+    assert stack.thetas() == {}
+    with pytest.raises(ValueError, match="gat.*towards"):
+        stack(x, edge_index)
+    with pytest.raises(ValueError, match="attention_heads"):
+        GraphStack("gat", attention_heads=0)

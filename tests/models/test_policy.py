@@ -13,7 +13,9 @@ from torch_geometric.data import Batch, Data
 
 from tokf.models import Policy, build_policy
 
-KINDS = [("none", 1)] + [(kind, k) for kind in ("gso", "sage", "tokf_sage") for k in (1, 2, 3)]
+KINDS = [("none", 1)] + [
+    (kind, k) for kind in ("gso", "sage", "tokf_sage", "gat") for k in (1, 2, 3)
+]
 FOV = 11
 
 

@@ -21,7 +21,7 @@ def smoke_data_dir(smoke_dataset, tmp_path_factory):
     return folder
 
 
-@pytest.mark.parametrize("model", ["cnn_only", "gso", "sage", "tokf_sage"])
+@pytest.mark.parametrize("model", ["cnn_only", "gso", "sage", "tokf_sage", "gat"])
 def test_every_model_trains_and_evaluates(model, smoke_data_dir, tmp_path):
     out = tmp_path / "run"
     result = run(

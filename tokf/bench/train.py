@@ -54,13 +54,20 @@ def _timed(function, repeats: int) -> float:
 
 
 def train_throughput(
-    graph: str, hops: int, variant: str, steps: int, store, device: str = "cpu"
+    graph: str,
+    hops: int,
+    variant: str,
+    steps: int,
+    store,
+    device: str = "cpu",
+    model_options: dict | None = None,
 ) -> float:
-    """Agent-samples per second of a full optimisation step on ``device``."""
+    """Agent-samples per second of a full optimisation step on ``device`` (``model_options``:
+    more of ``build_policy``'s keywords)."""
     from tokf.models.policy import build_policy
 
     device = torch.device(device)
-    model = build_policy(graph=graph, hops=hops).to(device)
+    model = build_policy(graph=graph, hops=hops, **(model_options or {})).to(device)
     if variant in ("channels_last", "bf16+channels_last"):
         model = model.to(memory_format=torch.channels_last)
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
@@ -206,9 +213,12 @@ def main(argv: list[str] | None = None) -> None:
     print(f"torch {torch.__version__}, {args.threads} threads, batch {BATCH} cases x 10 agents")
     store = _store()
     print("\ntraining throughput, agent-samples/s (median step, fp32 eager):")
-    for graph, hops in (("none", 1), ("gso", 3), ("sage", 2), ("sage", 3), ("tokf_sage", 3)):
-        rate = train_throughput(graph, hops, "fp32", args.steps, store)
-        print(f"  {graph:<10} K={hops}: {rate:8,.0f}")
+    families = [("none", 1, {}), ("gso", 3, {}), ("sage", 2, {}), ("sage", 3, {})]
+    families += [("tokf_sage", 3, {}), ("gat", 3, {}), ("gat", 3, {"attention_heads": 4})]
+    for graph, hops, options in families:
+        rate = train_throughput(graph, hops, "fp32", args.steps, store, model_options=options)
+        heads = f", {options['attention_heads']} heads" if options else ""
+        print(f"  {graph:<10} K={hops}{heads}: {rate:8,.0f}")
     print("\ndefault model (tokf_sage K=3), variants side by side:")
     base = None
     for variant in ("fp32", "channels_last", "bf16", "bf16+channels_last", "compile"):

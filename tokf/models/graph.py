@@ -1,4 +1,5 @@
-"""The graph layers of the policy family (SPEC §3): GraphSAGE / TOKF-GraphSAGE and GSO.
+"""The graph layers of the policy family (SPEC §3): GraphSAGE / TOKF-GraphSAGE and GSO, and
+attention over neighbours (GATv2, issue 19).
 
 Graphs come in PyG's layout: ``edge_index`` is ``2 x E``, row 0 the source j (the neighbour
 sending its message), row 1 the target i (the agent receiving it), without self loops, as
@@ -15,11 +16,11 @@ from typing import Literal
 import torch
 from torch import Tensor, nn
 from torch.nn import functional
-from torch_geometric.nn import MessagePassing
+from torch_geometric.nn import GATv2Conv, MessagePassing
 from torch_geometric.nn.conv.gcn_conv import gcn_norm
 
-GraphKind = Literal["none", "gso", "sage", "tokf_sage"]
-GRAPH_KINDS = ("none", "gso", "sage", "tokf_sage")
+GraphKind = Literal["none", "gso", "sage", "tokf_sage", "gat"]
+GRAPH_KINDS = ("none", "gso", "sage", "tokf_sage", "gat")
 THETA_MIN = 1e-3
 # From this many edges (thousands of robots in one graph) a SAGE layer that decides (no
 # gradient) aggregates with one sparse product instead of gathering a message per edge: ~3x
@@ -293,6 +294,12 @@ class GraphStack(nn.Module):
       ``eval_sampling="sample"`` (``"full"``: every neighbour). For ``tokf_sage``,
       ``weighted_layers`` says which layers apply the towards/backwards weighting:
       ``"first"``, ``"all"`` or ``"last"``; ``sage`` never weights.
+    - ``gat``: ``hops`` GATv2 layers (PyG's :class:`~torch_geometric.nn.GATv2Conv`, the same
+      dimensions), each with ``attention_heads`` heads averaged: a robot weights each
+      neighbour's message (and its own, a self loop) by attention over both ends' knowledge
+      and whether the neighbour lies towards its goal (``towards`` as the edge feature: the
+      TOKF half-plane, learned rather than two constants, as MAGAT attends over neighbours).
+      Every neighbour attends; nothing is sampled.
 
     Sampling draws from a generator seeded with ``seed``, created lazily on the graph's device
     (it is not part of the state dict).
@@ -312,6 +319,7 @@ class GraphStack(nn.Module):
         theta_backwards: float = 0.5,
         activate_last: bool = True,
         root_weight: bool = False,
+        attention_heads: int = 1,
         seed: int = 0,
     ) -> None:
         super().__init__()
@@ -323,6 +331,8 @@ class GraphStack(nn.Module):
             raise ValueError(f"weighted_layers must be first|all|last, got {weighted_layers!r}")
         if kind != "none" and hops < 1:
             raise ValueError(f"hops must be at least 1, got {hops}")
+        if kind == "gat" and attention_heads < 1:
+            raise ValueError(f"attention_heads must be at least 1, got {attention_heads}")
         self.kind, self.hops, self.num_samples = kind, hops, num_samples
         self.eval_sampling, self.seed = eval_sampling, seed
         self._generators: dict[torch.device, torch.Generator] = {}
@@ -332,6 +342,14 @@ class GraphStack(nn.Module):
         elif kind == "gso":
             self._out_dim = out_dim
             self.layers.append(GSOConv(in_dim, out_dim, taps=hops))
+        elif kind == "gat":
+            self._out_dim = out_dim
+            self.activate_last = activate_last
+            dims = [in_dim] + [hidden_dim] * (hops - 1) + [out_dim]
+            for d_in, d_out in zip(dims[:-1], dims[1:]):
+                # edge_dim=1: towards; the self loop's is the mean of the robot's incoming.
+                conv = GATv2Conv(d_in, d_out, heads=attention_heads, concat=False, edge_dim=1)
+                self.layers.append(conv)
         else:
             self._out_dim = out_dim
             dims = [in_dim] + [hidden_dim] * (hops - 1) + [out_dim]
@@ -367,6 +385,15 @@ class GraphStack(nn.Module):
             return x
         if self.kind == "gso":
             return self.layers[0](x, edge_index)
+        if self.kind == "gat":
+            if towards is None:
+                raise ValueError("graph kind 'gat' needs towards (its edge feature)")
+            edge_attr = towards.to(x.dtype).unsqueeze(-1)
+            for index, conv in enumerate(self.layers):
+                x = conv(x, edge_index, edge_attr)
+                if self.activate_last or index < len(self.layers) - 1:
+                    x = functional.relu(x)
+            return x
         sample = self.sampling()
         for conv in self.layers:
             mask = None

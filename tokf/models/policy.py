@@ -79,13 +79,15 @@ def build_policy(
     head_hidden: Sequence[int] = (),
     root_weight: bool = True,
     activate_last: bool = False,
+    attention_heads: int = 1,
     seed: int = 0,
     cost_to_go: bool = False,
 ) -> Policy:
     """A :class:`Policy` of the family from flat hyper-parameters (the Hydra model config).
 
-    ``graph`` is ``none`` (CNN-only), ``gso``, ``sage`` or ``tokf_sage``; ``hops`` is K (filter
-    taps for gso, layers for the SAGE kinds; ignored for none). ``graph_out_dim`` is the graph
+    ``graph`` is ``none`` (CNN-only), ``gso``, ``sage``, ``tokf_sage`` or ``gat``; ``hops`` is K
+    (filter taps for gso, layers for the SAGE and attention kinds; ignored for none);
+    ``attention_heads`` the heads of each ``gat`` layer. ``graph_out_dim`` is the graph
     part's output size (the paper's 7), unused for none, whose head reads the knowledge vector.
     ``cost_to_go`` reads a fourth observation channel, the cost-to-go (decoded to [-1, 1]).
     """
@@ -111,6 +113,7 @@ def build_policy(
         theta_backwards=theta_backwards,
         root_weight=root_weight,
         activate_last=activate_last,
+        attention_heads=attention_heads,
         seed=seed,
     )
     head = mlp_head(stack.out_dim, tuple(head_hidden))

@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from tokf.io import atomic_write_text
-from tokf.report import figures, learning, results
+from tokf.report import communication, figures, learning, results
 from tokf.report.claims import claim_lines, seed_lines, verdict
 from tokf.report.headline import fill_block, headline_markdown, summary_markdown
 from tokf.report.tables import frame_markdown, table_files
@@ -58,9 +58,11 @@ class Inputs:
     li_data: str = "li_agents"
     scale_data: str = "scale"
     dense_data: str = "dense"
+    comm_data: str = "comm_dense"  # sweeps/comm_dense_eval.yaml's folder
     levers_data: str = "levers"
     experiment: str = "cpu"
     seeds_csv: Path | None = None
+    comm_csv: Path | None = None
     headline_csv: Path | None = None
     headline_suites_csv: Path | None = None
     _evaluations: dict[str, pd.DataFrame] = field(default_factory=dict, repr=False)
@@ -258,7 +260,13 @@ def learning_section(inputs: Inputs) -> Section | None:
     """Each learned planner against the same execution without learning (PIBT's distances as
     the ranking) and against its network alone, per set of cases and number of robots, on
     every evaluation under ``eval_dir`` (:mod:`tokf.report.learning`)."""
-    table, notes = learning.comparison(learning.load_evaluations(inputs.eval_dir))
+    # The communication study's seeded runs have their own section (seed means, not runs).
+    evaluations = [
+        e
+        for e in learning.load_evaluations(inputs.eval_dir)
+        if e.folder.relative_to(inputs.eval_dir).parts[0] != inputs.comm_data
+    ]
+    table, notes = learning.comparison(evaluations)
     if table.empty:
         return None
     return Section(
@@ -715,6 +723,51 @@ def dense_section(inputs: Inputs) -> Section | None:
     )
 
 
+def communication_section(inputs: Inputs) -> Section | None:
+    """Communication at density (``sweeps/comm_dense.yaml``, issue 19 §3): each GNN family
+    against CNN-only over training seeds, and each against the same execution without learning
+    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows."""
+    runs = inputs.evaluations(inputs.comm_data)
+    measured = (
+        communication.per_run(runs, inputs.evaluations(inputs.dense_data))
+        if not runs.empty
+        else pd.DataFrame(columns=communication.PER_RUN_COLUMNS)
+    )
+    sources = [f"evaluations under `{inputs.eval_dir / inputs.comm_data}`"] * (not measured.empty)
+    committed = None
+    if inputs.comm_csv is not None and inputs.comm_csv.is_file():
+        committed = pd.read_csv(inputs.comm_csv)
+        sources.append(f"the committed table `{inputs.comm_csv}`")
+    per_run = communication.joined(measured, committed)
+    if per_run.empty:
+        return None
+    per_run = per_run.sort_values(["robots", "family", "seed"], ignore_index=True)
+    summary = communication.over_seeds(per_run)
+    table = communication.table(summary)
+    executions = sorted(summary["execution"].unique())
+    under = f" under `{executions[0]}`" if len(executions) == 1 else ""
+    return Section(
+        "## Communication at density\n\n"
+        "`tokf-train --config-dir sweeps --config-name comm_dense`, then `comm_dense_eval`: "
+        "TOKF-GraphSAGE, GraphSAGE, GNN-GSO and GATv2 (attention; K = 3) against CNN-only, "
+        "with the same observation (the cost-to-go channel), data (`data=dense_train`, RHCR's "
+        "plans), training (from scratch, supervised) and execution, on `data=dense`'s test "
+        f"splits{under}. "
+        "Per cell: success rate / flowtime over the lower bound / flowtime against the same "
+        "execution without learning (per case, on the cases both solved), mean ± standard "
+        "deviation over seeds (number of seeds). A difference counts only beyond twice its "
+        f"standard error over seeds. From {' and '.join(sources)}.\n\n"
+        + frame_markdown(table, "s")
+        + "\n\n"
+        + "\n".join(communication.verdict_lines(summary))
+        + "\n",
+        files={
+            **table_files(per_run.set_index("family"), "comm_dense_per_run"),
+            **table_files(table, "comm_dense", "s"),
+        },
+    )
+
+
 SUITE_METHOD = re.compile(r"(?P<name>\S+) \((?P<execution>.+)\)")  # "pibt (argmax, pibt)"
 
 
@@ -934,6 +987,7 @@ SECTIONS: list[tuple[Callable[[Inputs], Section | None], str | None]] = [
         "ablations: no {inputs.experiment}-ablation-* run under {inputs.runs_dir}",
     ),
     (seeds_section, "seeds: no evaluation under {inputs.eval_dir}/seeds (sweeps/seeds)"),
+    (communication_section, None),  # the seeds study's question, at density
     (levers_section, None),
     (selection_section, None),
     (scale_section, None),
@@ -967,6 +1021,7 @@ def build_report(
     scale_data: str = "scale",
     dense_data: str = "dense",
     seeds_csv: str | Path | None = None,
+    comm_csv: str | Path | None = None,
     headline_csv: str | Path | None = None,
     headline_suites_csv: str | Path | None = None,
     docs_dir: str | Path | None = None,
@@ -974,10 +1029,11 @@ def build_report(
 ) -> Path:
     """Write every figure and table that the finished runs allow, and the report's README.
 
-    ``seeds_csv``: the seeds study's committed per-run table; ``headline_csv`` (and
-    ``headline_suites_csv``, what each suite is): the committed headline results, written as
-    ``results.md`` beside the README and, with ``docs_dir``, as ``<docs_dir>/results.md``;
-    then ``readme``'s generated block gets the summary table (:func:`summary_markdown`).
+    ``seeds_csv``, ``comm_csv``: the seeds and communication studies' committed per-run
+    tables; ``headline_csv`` (and ``headline_suites_csv``, what each suite is): the committed
+    headline results, written as ``results.md`` beside the README and, with ``docs_dir``, as
+    ``<docs_dir>/results.md``; then ``readme``'s generated block gets the summary table
+    (:func:`summary_markdown`).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -993,6 +1049,7 @@ def build_report(
         dense_data=dense_data,
         experiment=experiment,
         seeds_csv=None if seeds_csv is None else Path(seeds_csv),
+        comm_csv=None if comm_csv is None else Path(comm_csv),
         headline_csv=None if headline_csv is None else Path(headline_csv),
         headline_suites_csv=None if headline_suites_csv is None else Path(headline_suites_csv),
     )

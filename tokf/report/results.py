@@ -37,8 +37,9 @@ METHODS: dict[str, Method] = {
     "pibt": Method("PIBT (greedy, nothing learned)", "baseline"),
     # Centralized, lifelong (variants with other settings are named rhcr-<setting><value>).
     "rhcr": Method("tokf's RHCR (windowed PBS, centralized)", "reference"),
-    # PIBT's distances under the best model's execution: what its learned ranking must beat.
-    "no_learning": Method("no learning (PIBT's distances, the best model's execution)", "baseline"),
+    # PIBT's distances as the ranking: what a learned ranking must beat under the same execution
+    # (policy=no_learning runs the best model's unless told; every table names the one it ran).
+    "no_learning": Method("no learning (PIBT's distances)", "baseline"),
     "cnn_only": Method("CNN-only", "baseline"),
     "gso_k3": Method("GNN-GSO (K=3)", "gso", 3),
     **{f"sage_k{k}": Method(f"GraphSAGE (K={k})", "sage", k) for k in (1, 2, 3)},
@@ -300,7 +301,7 @@ def zoo_test_table(zoo_dir: str | Path) -> pd.DataFrame:
 def run_method(run_name: str, experiment: str) -> str | None:
     """``cpu-tokf_sage-k3`` -> ``tokf_sage_k3``; ``cpu-none-k1`` -> ``cnn_only``;
     ``cpu-sage-k3-ctg`` -> ``sage_k3_ctg``; else None."""
-    pattern = rf"{re.escape(experiment)}-(none|gso|sage|tokf_sage)-k(\d+)(-ctg)?"
+    pattern = rf"{re.escape(experiment)}-(none|gso|sage|tokf_sage|gat)-k(\d+)(-ctg)?"
     match = re.fullmatch(pattern, run_name)
     if not match:
         return None

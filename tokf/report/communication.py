@@ -1,0 +1,211 @@
+"""Communication at density (issue 19 §3, ``sweeps/comm_dense.yaml``): the GNN families (and
+attention, GATv2) against CNN-only, trained alike with several seeds and deployed under one
+execution, on crowded cases.
+
+Each run is measured on its own (success rate, flowtime over the lower bound on the cases it
+solved) and against the same execution without learning on the same cases (the per-case
+flowtime ratio - 1 on the cases both solved). Over seeds, a family's mean is compared with
+CNN-only's: the difference counts only beyond :data:`BEYOND` standard errors of the difference
+of two seed means, sqrt(sd_a^2 / n_a + sd_b^2 / n_b).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import pandas as pd
+
+from tokf.report.learning import BEYOND, NO_LEARNING
+
+# <study>-<graph>-k<K>-seed<S>-<execution preset>: sweeps/comm_dense_eval.yaml's folders.
+RUN = re.compile(
+    r"(?P<study>comm_dense)-(?P<graph>none|gso|sage|tokf_sage|gat)-k(?P<hops>\d+)"
+    r"-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
+)
+FAMILIES = {
+    "tokf_sage": "TOKF-GraphSAGE",
+    "sage": "GraphSAGE",
+    "gso": "GNN-GSO",
+    "gat": "GATv2",
+    "none": "CNN-only",
+}
+BASELINE = "CNN-only"  # the family without communication
+PER_RUN_COLUMNS = [
+    "split",
+    "robots",
+    "family",
+    "hops",
+    "seed",
+    "execution",
+    "cases",
+    "success_rate",
+    "flowtime_over_lower_bound",
+    "flowtime_vs_no_learning",
+]
+
+
+def _over_bound(cases: pd.DataFrame) -> pd.Series:
+    """Flowtime over the sum of shortest-path lengths, per solved case."""
+    solved = cases[cases["success"] & (cases["flowtime_lower_bound"] > 0)]
+    return solved["flowtime"] / solved["flowtime_lower_bound"]
+
+
+def _no_learning(counterparts: pd.DataFrame, split: str, execution: str) -> pd.DataFrame | None:
+    """The evaluation of PIBT's distances under ``execution`` on ``split`` (folders named
+    ``<policy>-<execution>``, as sweeps/dense.yaml writes them), indexed by case, or None."""
+    if counterparts.empty:
+        return None
+    policy = counterparts["method"].str.split("-", n=1).str[0]
+    found = counterparts[
+        policy.isin(NO_LEARNING)
+        & (counterparts["split"] == split)
+        & (counterparts["execution"] == execution)
+    ]
+    return None if found.empty else found.set_index("case_id")
+
+
+def per_run(runs: pd.DataFrame, counterparts: pd.DataFrame) -> pd.DataFrame:
+    """A row per run and split (:data:`PER_RUN_COLUMNS`) of ``runs`` (results.load_evaluations
+    of the study's folder); ``counterparts``: evaluations holding the no-learning rows of the
+    same splits and execution (NaN change where none is found)."""
+    parsed = runs["method"].str.extract(RUN)
+    runs = runs.assign(**parsed).dropna(subset=["graph"])
+    rows = []
+    keys = ["split", "graph", "hops", "seed", "execution"]
+    for (split, graph, hops, seed, execution), cases in runs.groupby(keys):
+        cases = cases.set_index("case_id")
+        over_bound = _over_bound(cases)
+        change = math.nan
+        baseline = _no_learning(counterparts, split, execution)
+        if baseline is not None:
+            both = over_bound.index.intersection(baseline.index[baseline["success"]])
+            if len(both):
+                ratios = cases.loc[both, "flowtime"] / baseline.loc[both, "flowtime"] - 1
+                change = float(ratios.mean())
+        rows.append(
+            {
+                "split": split,
+                "robots": int(cases["num_agents"].iloc[0]),
+                "family": FAMILIES[graph],
+                "hops": int(hops),
+                "seed": int(seed),
+                "execution": execution,
+                "cases": len(cases),
+                "success_rate": float(cases["success"].mean()),
+                "flowtime_over_lower_bound": float(over_bound.mean()) if len(over_bound) else None,
+                "flowtime_vs_no_learning": change,
+            }
+        )
+    return pd.DataFrame(rows, columns=PER_RUN_COLUMNS)
+
+
+def joined(measured: pd.DataFrame, committed: pd.DataFrame | None) -> pd.DataFrame:
+    """``measured`` runs, then the ``committed`` rows of runs not measured here (a study longer
+    than a session is carried on in committed per-run rows)."""
+    if committed is None or committed.empty:
+        return measured
+    key = ["split", "family", "hops", "seed", "execution"]
+    if not measured.empty:
+        here = pd.MultiIndex.from_frame(measured[key].astype(str))
+        committed = committed[~pd.MultiIndex.from_frame(committed[key].astype(str)).isin(here)]
+    return pd.concat([measured, committed[PER_RUN_COLUMNS]], ignore_index=True)
+
+
+def over_seeds(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per split, family and execution: the number of seeds, and the mean and standard
+    deviation over seeds (ddof 1) of the success rate, the flowtime over the lower bound and
+    the flowtime change against no learning."""
+    grouped = runs.groupby(["split", "robots", "family", "execution"])
+    measures = ["success_rate", "flowtime_over_lower_bound", "flowtime_vs_no_learning"]
+    table = grouped[measures].agg(["mean", "std"])
+    table.columns = [f"{measure}_{stat}" for measure, stat in table.columns]
+    table["seeds"] = grouped.size()
+    return table.reset_index()
+
+
+def difference(first: pd.Series, second: pd.Series, measure: str) -> tuple[float, float]:
+    """The difference of two rows' seed means of ``measure`` and its standard error."""
+    variance = sum(
+        (row[f"{measure}_std"] if pd.notna(row[f"{measure}_std"]) else 0.0) ** 2 / row["seeds"]
+        for row in (first, second)
+    )
+    return float(first[f"{measure}_mean"] - second[f"{measure}_mean"]), math.sqrt(variance)
+
+
+def _judged(value: float, error: float, lower: str, higher: str) -> str:
+    if value < -BEYOND * error:
+        return lower
+    if value > BEYOND * error:
+        return higher
+    return "within seed noise"
+
+
+def verdict_lines(summary: pd.DataFrame) -> list[str]:
+    """For each split and execution, each GNN family against CNN-only (flowtime over the lower
+    bound, and success where it differs), and each family against no learning."""
+    lines = []
+    several = summary["execution"].nunique() > 1  # else the section names the one
+    for (split, robots, execution), rows in summary.groupby(["split", "robots", "execution"]):
+        rows = rows.set_index("family")
+        where = f"{robots} robots (`{split}`)" + (f", {execution}" if several else "")
+        if BASELINE in rows.index:
+            baseline = rows.loc[BASELINE]
+            for family, row in rows.drop(index=BASELINE).iterrows():
+                if row["seeds"] < 2 or baseline["seeds"] < 2:
+                    lines.append(f"- {where}: {family} vs {BASELINE}: one seed, no spread")
+                    continue
+                value, error = difference(row, baseline, "flowtime_over_lower_bound")
+                judged = _judged(value, error, "shorter paths", "longer paths")
+                text = f"{judged} (flowtime / lower bound {value:+.3f} ± {error:.3f})"
+                success, success_error = difference(row, baseline, "success_rate")
+                if success != 0:
+                    text += (
+                        f"; success {_judged(success, success_error, 'lower', 'higher')} "
+                        f"({success:+.3f} ± {success_error:.3f})"
+                    )
+                lines.append(f"- {where}: {family} vs {BASELINE}: {text}")
+        for family, row in rows.iterrows():
+            mean, spread = row["flowtime_vs_no_learning_mean"], row["flowtime_vs_no_learning_std"]
+            if pd.isna(mean) or row["seeds"] < 2:
+                continue
+            error = spread / math.sqrt(row["seeds"])
+            judged = _judged(mean, error, "shorter paths", "longer paths")
+            lines.append(
+                f"- {where}: {family} vs no learning: {judged} "
+                f"({100 * mean:+.1f} ± {100 * error:.1f} % flowtime)"
+            )
+    return lines
+
+
+def table(summary: pd.DataFrame) -> pd.DataFrame:
+    """Families (rows, CNN-only last) x robots (and execution, where several) of ``success /
+    flowtime over the lower bound ± sd / change vs no learning ± sd (seeds)`` cells."""
+
+    def spread(mean: float, std: float, percent: bool = False) -> str:
+        if pd.isna(mean):
+            return "-"
+        if percent:  # one seed: no sd
+            return f"{100 * mean:+.1f}" + (f" ± {100 * std:.1f}" if pd.notna(std) else "") + " %"
+        return f"{mean:.3f}" + (f" ± {std:.3f}" if pd.notna(std) else "")
+
+    several = summary["execution"].nunique() > 1  # else the section names the one
+    cells = summary.assign(
+        cell=[
+            f"{row.success_rate_mean:.2f} / "
+            f"{spread(row.flowtime_over_lower_bound_mean, row.flowtime_over_lower_bound_std)} / "
+            f"{spread(row.flowtime_vs_no_learning_mean, row.flowtime_vs_no_learning_std, True)}"
+            f" ({row.seeds})"
+            for row in summary.itertuples()
+        ],
+        column=[
+            f"{row.robots} robots" + (f", {row.execution}" if several else "")
+            for row in summary.itertuples()
+        ],
+    )
+    grid = cells.pivot(index="family", columns="column", values="cell")
+    order = [name for name in FAMILIES.values() if name in grid.index]
+    grid = grid.loc[order]
+    grid.index.name = "family"
+    grid.columns.name = None
+    return grid
