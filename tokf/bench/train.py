@@ -4,8 +4,9 @@
 
 Training: forward + backward + Adam step at a batch of 64 cases-at-a-step (10 agents each,
 so 640 agent-samples), per model family, on batches drawn from an ExpertStepStore over random
-20x20 expert plans; variants of the default model side by side: eager fp32, channels_last,
-bf16 autocast, torch.compile. Loader: the cost of assembling one batch. Rollout: the
+20x20 expert plans, and per family on a crowd's batch (8 joint states of 150 robots);
+variants of the default model side by side: eager fp32, channels_last, bf16 autocast,
+torch.compile. Loader: the cost of assembling one batch. Rollout: the
 decentralized rollout of TOKF K=3 (observations + graph + forward + shielding) at 10 agents x
 256 cases on 20x20 and 100 agents x 16 cases on 32x32. Peak RSS of each part is measured in
 a fresh subprocess.
@@ -102,6 +103,44 @@ def train_throughput(
     counter = iter(range(10**9))
     seconds = _timed(lambda: step(batches[next(counter) % len(batches)]), steps)
     return BATCH * 10 / seconds
+
+
+def crowd_step_seconds(
+    graph: str,
+    hops: int,
+    steps: int,
+    model_options: dict | None = None,
+    states: int = 8,
+    robots: int = 150,
+    degree: int = 17,
+) -> float:
+    """Median seconds of one training step (forward, backward, Adam) on ``states`` joint states
+    of ``robots`` each (``recipe=dense``'s batch: 8 states of 150 robots), the cost-to-go
+    observation, each robot hearing ``degree`` random neighbours of its state (17: the mean at
+    the start of ``data=dense``'s 150-robot cases). Where the graph part's cost shows: every
+    neighbour sends (attention samples none), unlike the 10-robot batches above."""
+    from torch_geometric.data import Data
+
+    from tokf.models.policy import build_policy
+
+    generator = torch.Generator().manual_seed(0)
+    nodes = states * robots
+    x = torch.randint(0, 2, (nodes, 4, 11, 11), generator=generator, dtype=torch.uint8)
+    target = torch.arange(nodes).repeat_interleave(degree)
+    offset = torch.randint(1, robots, (nodes * degree,), generator=generator)
+    source = target // robots * robots + (target % robots + offset) % robots  # same state
+    towards = torch.rand(source.numel(), generator=generator) < 0.5
+    data = Data(x=x, edge_index=torch.stack([source, target]), towards=towards)
+    model = build_policy(graph=graph, hops=hops, cost_to_go=True, **(model_options or {}))
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+
+    def step() -> None:
+        optimizer.zero_grad()
+        model(data).logsumexp(-1).sum().backward()
+        optimizer.step()
+
+    step()  # warm-up
+    return _timed(step, steps)
 
 
 def loader_seconds(store, repeats: int = 50) -> float:
@@ -219,6 +258,11 @@ def main(argv: list[str] | None = None) -> None:
         rate = train_throughput(graph, hops, "fp32", args.steps, store, model_options=options)
         heads = f", {options['attention_heads']} heads" if options else ""
         print(f"  {graph:<10} K={hops}{heads}: {rate:8,.0f}")
+    print("\ntraining step on 8 joint states of 150 robots (17 neighbours each), median s:")
+    for graph, hops, options in families:
+        seconds = crowd_step_seconds(graph, hops, max(3, args.steps // 4), options)
+        heads = f", {options['attention_heads']} heads" if options else ""
+        print(f"  {graph:<10} K={hops}{heads}: {seconds:6.2f}")
     print("\ndefault model (tokf_sage K=3), variants side by side:")
     base = None
     for variant in ("fp32", "channels_last", "bf16", "bf16+channels_last", "compile"):
