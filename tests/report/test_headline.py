@@ -123,9 +123,11 @@ def test_committed_results_page_is_generated_from_the_committed_data(tmp_path, m
         tmp_path / "zoo",
         tmp_path / "report",
         seeds_csv="docs/data/seeds_per_run.csv",
+        comm_csv="docs/data/comm_dense_per_run.csv",
         headline_csv="docs/data/headline.csv",
         headline_suites_csv="docs/data/headline_suites.csv",
     )
+    assert "## Communication at density" in (tmp_path / "report" / "results.md").read_text()
     assert (tmp_path / "report" / "results.md").read_text() == (
         ROOT / "docs" / "results.md"
     ).read_text(), "docs/results.md is out of date: run `tokf-report docs_dir=docs`"

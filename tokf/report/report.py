@@ -123,13 +123,17 @@ def case_labels(cases: pd.DataFrame) -> dict[str, str]:
 
 
 def results_page(inputs: Inputs) -> str | None:
-    """The headline results page (``results.md``, ``docs/results.md``): the headline tables
-    and the seeds study, from committed data files only, so the page is the same on every
-    machine that has them."""
+    """The headline results page (``results.md``, ``docs/results.md``): the headline tables,
+    the seeds study and the communication study, from committed data files only, so the page
+    is the same on every machine that has them."""
     if inputs.headline_csv is None or not Path(inputs.headline_csv).is_file():
         return None
     seeds = seeds_section_of(pd.DataFrame(), [], inputs.seeds_csv)
-    data = f"`{inputs.headline_csv}`" + (f" and `{inputs.seeds_csv}`" if seeds else "")
+    studies = communication_section_of(pd.DataFrame(), [], inputs.comm_csv)
+    committed = [inputs.headline_csv]
+    committed += [inputs.seeds_csv] * bool(seeds) + [inputs.comm_csv] * bool(studies)
+    names = [f"`{path}`" for path in committed]
+    data = " and ".join([", ".join(names[:-1]), names[-1]] if len(names) > 1 else names)
     return (
         "# Headline results\n\n"
         f"Written by `tokf-report docs_dir=docs` from {data}: edit the data, not this page. "
@@ -137,6 +141,7 @@ def results_page(inputs: Inputs) -> str | None:
         "says the command that measures it.\n\n"
         + headline_markdown(inputs.headline_csv, inputs.headline_suites_csv, level=2)
         + ("\n" + seeds.text if seeds else "")
+        + ("\n" + studies.text if studies else "")
     )
 
 
@@ -723,22 +728,18 @@ def dense_section(inputs: Inputs) -> Section | None:
     )
 
 
-def communication_section(inputs: Inputs) -> Section | None:
-    """Communication at density (``sweeps/comm_dense.yaml``, issue 19 §3): each GNN family
-    against CNN-only over training seeds, and each against the same execution without learning
-    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows."""
-    runs = inputs.evaluations(inputs.comm_data)
-    measured = (
-        communication.per_run(runs, inputs.evaluations(inputs.dense_data))
-        if not runs.empty
-        else pd.DataFrame(columns=communication.PER_RUN_COLUMNS)
-    )
-    sources = [f"evaluations under `{inputs.eval_dir / inputs.comm_data}`"] * (not measured.empty)
-    committed = None
-    if inputs.comm_csv is not None and inputs.comm_csv.is_file():
-        committed = pd.read_csv(inputs.comm_csv)
-        sources.append(f"the committed table `{inputs.comm_csv}`")
-    per_run = communication.joined(measured, committed)
+def communication_section_of(
+    measured: pd.DataFrame, sources: list[str], committed: Path | None
+) -> Section | None:
+    """The communication study's section from per-run rows measured here
+    (:func:`communication.per_run`) and the committed table (``committed``): a row measured
+    here replaces its committed row."""
+    sources = list(sources)
+    rows = None
+    if committed is not None and Path(committed).is_file():
+        rows = pd.read_csv(committed)
+        sources.append(f"the committed table `{committed}`")
+    per_run = communication.joined(measured, rows)
     if per_run.empty:
         return None
     per_run = per_run.sort_values(["robots", "family", "seed"], ignore_index=True)
@@ -766,6 +767,18 @@ def communication_section(inputs: Inputs) -> Section | None:
             **table_files(table, "comm_dense", "s"),
         },
     )
+
+
+def communication_section(inputs: Inputs) -> Section | None:
+    """Communication at density (``sweeps/comm_dense.yaml``, issue 19 §3): each GNN family
+    against CNN-only over training seeds, and each against the same execution without learning
+    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows."""
+    runs = inputs.evaluations(inputs.comm_data)
+    if runs.empty:
+        return communication_section_of(pd.DataFrame(), [], inputs.comm_csv)
+    measured = communication.per_run(runs, inputs.evaluations(inputs.dense_data))
+    sources = [f"evaluations under `{inputs.eval_dir / inputs.comm_data}`"]
+    return communication_section_of(measured, sources, inputs.comm_csv)
 
 
 SUITE_METHOD = re.compile(r"(?P<name>\S+) \((?P<execution>.+)\)")  # "pibt (argmax, pibt)"
