@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tokf.report import communication
+from tokf.report import communication, results
 from tokf.report.report import build_report
 from tokf.report.results import load_evaluations
 from tokf.rollout.execution import Execution, preset
@@ -120,7 +120,7 @@ def test_families_are_judged_against_cnn_only_by_twice_the_standard_error_over_s
         }
     )
     row = summary.set_index("family")
-    value, error = communication.difference(
+    value, error = results.seed_mean_difference(
         row.loc["TOKF-GraphSAGE"], row.loc["CNN-only"], "flowtime_over_lower_bound"
     )
     assert value == pytest.approx(-0.10)

@@ -254,15 +254,17 @@ def main(argv: list[str] | None = None) -> None:
     print("\ntraining throughput, agent-samples/s (median step, fp32 eager):")
     families = [("none", 1, {}), ("gso", 3, {}), ("sage", 2, {}), ("sage", 3, {})]
     families += [("tokf_sage", 3, {}), ("gat", 3, {}), ("gat", 3, {"attention_heads": 4})]
-    for graph, hops, options in families:
+    names = [
+        f"{graph:<10} K={hops}" + (f", {options['attention_heads']} heads" if options else "")
+        for graph, hops, options in families
+    ]
+    for name, (graph, hops, options) in zip(names, families):
         rate = train_throughput(graph, hops, "fp32", args.steps, store, model_options=options)
-        heads = f", {options['attention_heads']} heads" if options else ""
-        print(f"  {graph:<10} K={hops}{heads}: {rate:8,.0f}")
+        print(f"  {name}: {rate:8,.0f}")
     print("\ntraining step on 8 joint states of 150 robots (17 neighbours each), median s:")
-    for graph, hops, options in families:
+    for name, (graph, hops, options) in zip(names, families):
         seconds = crowd_step_seconds(graph, hops, max(3, args.steps // 4), options)
-        heads = f", {options['attention_heads']} heads" if options else ""
-        print(f"  {graph:<10} K={hops}{heads}: {seconds:6.2f}")
+        print(f"  {name}: {seconds:6.2f}")
     print("\ndefault model (tokf_sage K=3), variants side by side:")
     base = None
     for variant in ("fp32", "channels_last", "bf16", "bf16+channels_last", "compile"):

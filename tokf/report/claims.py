@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import pandas as pd
 
-from tokf.report.results import METHODS
+from tokf.report.results import METHODS, seed_mean_difference
 
 Check = Callable[[pd.Series], "str | None"]
 
@@ -94,12 +94,7 @@ SEED_PAIRS = [
 
 def seed_verdict(first: pd.Series, second: pd.Series) -> str:
     """Success-rate difference of two methods' seed means, judged against its standard error."""
-    difference = first["success_rate_mean"] - second["success_rate_mean"]
-    variance = sum(
-        (row["success_rate_std"] if pd.notna(row["success_rate_std"]) else 0.0) ** 2 / row["seeds"]
-        for row in (first, second)
-    )
-    error = variance**0.5
+    difference, error = seed_mean_difference(first, second, "success_rate")
     if first["seeds"] < 2 or second["seeds"] < 2:
         judged = "one seed: no spread to judge by"
     elif difference > 2 * error:

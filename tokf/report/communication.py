@@ -16,7 +16,10 @@ import re
 
 import pandas as pd
 
+from tokf.report import results
 from tokf.report.learning import BEYOND, NO_LEARNING
+from tokf.report.results import seed_mean_difference
+from tokf.report.tables import rows_not_in
 
 # <study>-<graph>-k<K>-seed<S>-<execution preset>: sweeps/comm_dense_eval.yaml's folders.
 RUN = re.compile(
@@ -106,31 +109,15 @@ def joined(measured: pd.DataFrame, committed: pd.DataFrame | None) -> pd.DataFra
     if committed is None or committed.empty:
         return measured
     key = ["split", "family", "hops", "seed", "execution"]
-    if not measured.empty:
-        here = pd.MultiIndex.from_frame(measured[key].astype(str))
-        committed = committed[~pd.MultiIndex.from_frame(committed[key].astype(str)).isin(here)]
-    return pd.concat([measured, committed[PER_RUN_COLUMNS]], ignore_index=True)
+    kept = rows_not_in(committed[PER_RUN_COLUMNS], measured, key)
+    return pd.concat([measured, kept], ignore_index=True)
 
 
 def over_seeds(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per split, family and execution: the number of seeds, and the mean and standard
-    deviation over seeds (ddof 1) of the success rate, the flowtime over the lower bound and
-    the flowtime change against no learning."""
-    grouped = runs.groupby(["split", "robots", "family", "execution"])
+    """Per split, family and execution: :func:`results.over_seeds` of the success rate, the
+    flowtime over the lower bound and the flowtime change against no learning."""
     measures = ["success_rate", "flowtime_over_lower_bound", "flowtime_vs_no_learning"]
-    table = grouped[measures].agg(["mean", "std"])
-    table.columns = [f"{measure}_{stat}" for measure, stat in table.columns]
-    table["seeds"] = grouped.size()
-    return table.reset_index()
-
-
-def difference(first: pd.Series, second: pd.Series, measure: str) -> tuple[float, float]:
-    """The difference of two rows' seed means of ``measure`` and its standard error."""
-    variance = sum(
-        (row[f"{measure}_std"] if pd.notna(row[f"{measure}_std"]) else 0.0) ** 2 / row["seeds"]
-        for row in (first, second)
-    )
-    return float(first[f"{measure}_mean"] - second[f"{measure}_mean"]), math.sqrt(variance)
+    return results.over_seeds(runs, ["split", "robots", "family", "execution"], measures)
 
 
 def _judged(value: float, error: float, lower: str, higher: str) -> str:
@@ -155,10 +142,10 @@ def verdict_lines(summary: pd.DataFrame) -> list[str]:
                 if row["seeds"] < 2 or baseline["seeds"] < 2:
                     lines.append(f"- {where}: {family} vs {BASELINE}: one seed, no spread")
                     continue
-                value, error = difference(row, baseline, "flowtime_over_lower_bound")
+                value, error = seed_mean_difference(row, baseline, "flowtime_over_lower_bound")
                 judged = _judged(value, error, "shorter paths", "longer paths")
                 text = f"{judged} (flowtime / lower bound {value:+.3f} ± {error:.3f})"
-                success, success_error = difference(row, baseline, "success_rate")
+                success, success_error = seed_mean_difference(row, baseline, "success_rate")
                 if success != 0:
                     text += (
                         f"; success {_judged(success, success_error, 'lower', 'higher')} "

@@ -28,7 +28,7 @@ from tokf.io import atomic_write_text
 from tokf.report import communication, figures, learning, results
 from tokf.report.claims import claim_lines, seed_lines, verdict
 from tokf.report.headline import fill_block, headline_markdown, summary_markdown
-from tokf.report.tables import frame_markdown, table_files
+from tokf.report.tables import frame_markdown, rows_not_in, table_files
 
 log = logging.getLogger(__name__)
 
@@ -133,7 +133,7 @@ def results_page(inputs: Inputs) -> str | None:
     committed = [inputs.headline_csv]
     committed += [inputs.seeds_csv] * bool(seeds) + [inputs.comm_csv] * bool(studies)
     names = [f"`{path}`" for path in committed]
-    data = " and ".join([", ".join(names[:-1]), names[-1]] if len(names) > 1 else names)
+    data = names[-1] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
     return (
         "# Headline results\n\n"
         f"Written by `tokf-report docs_dir=docs` from {data}: edit the data, not this page. "
@@ -547,11 +547,7 @@ def seeds_section_of(
     (``committed``): a row measured here replaces its committed row."""
     sources = list(sources)
     if committed is not None and Path(committed).is_file():
-        shipped = pd.read_csv(committed)
-        key = ["method", "execution", "seed"]
-        if not per_seed.empty:
-            measured = pd.MultiIndex.from_frame(per_seed[key])
-            shipped = shipped[~pd.MultiIndex.from_frame(shipped[key]).isin(measured)]
+        shipped = rows_not_in(pd.read_csv(committed), per_seed, ["method", "execution", "seed"])
         if not shipped.empty:
             per_seed = pd.concat([per_seed, shipped], ignore_index=True)
             sources.append(f"the committed table `{committed}`")

@@ -216,14 +216,29 @@ def by_seed(cases: pd.DataFrame) -> pd.DataFrame:
     return summarize_cases(cases, ["method", "execution", "seed"])
 
 
-def over_seeds(per_seed: pd.DataFrame) -> pd.DataFrame:
-    """Mean, standard deviation (over seeds, ddof 1) and seed count of the success rate and
-    flowtime increase, per method and execution."""
-    grouped = per_seed.groupby(["method", "execution"])
-    table = grouped[["success_rate", "flowtime_increase"]].agg(["mean", "std"])
+def over_seeds(
+    per_seed: pd.DataFrame,
+    by: list[str] | None = None,
+    measures: list[str] | None = None,
+) -> pd.DataFrame:
+    """Mean, standard deviation (over seeds, ddof 1) and seed count of each of ``measures``
+    (default: the success rate and flowtime increase), per group of ``by`` (default: method
+    and execution); columns ``<measure>_mean``, ``<measure>_std`` and ``seeds``."""
+    grouped = per_seed.groupby(by or ["method", "execution"])
+    table = grouped[measures or ["success_rate", "flowtime_increase"]].agg(["mean", "std"])
     table.columns = [f"{metric}_{stat}" for metric, stat in table.columns]
     table["seeds"] = grouped.size()
     return table.reset_index()
+
+
+def seed_mean_difference(first: pd.Series, second: pd.Series, measure: str) -> tuple[float, float]:
+    """The difference of two :func:`over_seeds` rows' means of ``measure`` and its standard
+    error, sqrt(sd_a^2 / n_a + sd_b^2 / n_b) (a one-seed row adds no spread)."""
+    variance = sum(
+        (row[f"{measure}_std"] if pd.notna(row[f"{measure}_std"]) else 0.0) ** 2 / row["seeds"]
+        for row in (first, second)
+    )
+    return float(first[f"{measure}_mean"] - second[f"{measure}_mean"]), variance**0.5
 
 
 def by_num_agents(cases: pd.DataFrame) -> pd.DataFrame:

@@ -31,3 +31,12 @@ def frame_markdown(table: pd.DataFrame, floatfmt: str = ".3f") -> str:
 def table_files(table: pd.DataFrame, stem: str, floatfmt: str = ".3f") -> dict[str, str]:
     """``{<stem>.csv, <stem>.md}``: the table's CSV and its Markdown."""
     return {f"{stem}.csv": table.to_csv(), f"{stem}.md": frame_markdown(table, floatfmt) + "\n"}
+
+
+def rows_not_in(rows: pd.DataFrame, other: pd.DataFrame, key: list[str]) -> pd.DataFrame:
+    """``rows`` whose ``key`` values no row of ``other`` has: a committed per-run table's rows
+    that the rows measured here do not replace."""
+    if other.empty:
+        return rows
+    measured = pd.MultiIndex.from_frame(other[key])
+    return rows[~pd.MultiIndex.from_frame(rows[key]).isin(measured)]
