@@ -11,9 +11,10 @@ import pytest
 import torch
 from support import run
 
-from tokf.deploy import record_steps
-from tokf.models.onboard import OnboardPolicy
-from tokf.rollout.policy import load_policy
+from tokf.deploy import _runner, _write, record_steps
+from tokf.models import build_policy
+from tokf.models.onboard import OnboardPolicy, OnnxDecision
+from tokf.rollout.policy import LearnedPolicy, load_policy
 
 # A robot's decision outside tokf: tokf is made unimportable before the file is loaded.
 _RUN_WITHOUT_TOKF = """
@@ -39,9 +40,20 @@ print(json.dumps(logits.tolist()))
 """
 
 
-@pytest.mark.parametrize("name", ["tokf_sage_k3", "sage_k2", "gso_k3", "cnn_only", "sage_k3_ctg"])
+def policy_named(name: str) -> LearnedPolicy:
+    """A shipped model, or ``gat``: an untrained GATv2 policy (two layers of two heads; no
+    attention model is shipped), its weights seeded."""
+    if name != "gat":
+        return load_policy(name)
+    torch.manual_seed(0)
+    return LearnedPolicy(build_policy(graph="gat", hops=2, attention_heads=2), name="gat")
+
+
+@pytest.mark.parametrize(
+    "name", ["tokf_sage_k3", "sage_k2", "gso_k3", "cnn_only", "sage_k3_ctg", "gat"]
+)
 def test_onboard_decision_equals_the_batched_policy(name):
-    policy = load_policy(name)
+    policy = policy_named(name)
     onboard = torch.jit.script(OnboardPolicy(policy.model))
     steps = record_steps(policy, settings=((20, 16), (5, 24)), steps=2)
     isolated = 0
@@ -105,6 +117,26 @@ def test_export_command_writes_a_file_that_runs_without_tokf(tmp_path, name, fil
     logits = np.array(json.loads(done.stdout))
     index = int(step.edge_index[1][0])
     np.testing.assert_allclose(logits, step.logits[index].numpy(), atol=1e-4)
+
+
+@pytest.mark.parametrize("file_format", ["torchscript", "onnx"])
+def test_attention_exports_to_both_formats(tmp_path, file_format):
+    """GATv2's per-robot form written as the files tokf-export writes, and run from them: any
+    number of neighbours (the ONNX graph keeps it symbolic), none included."""
+    policy = policy_named("gat")
+    onboard = OnboardPolicy(policy.model).eval()
+    dense, sparse = record_steps(policy, settings=((12, 10), (4, 24)), steps=1)
+    path = tmp_path / f"gat{'.pt' if file_format == 'torchscript' else '.onnx'}"
+    _write(onboard, file_format, path, dense.robot(int(dense.edge_index[1][0])))
+    run = _runner(path, file_format, OnnxDecision(onboard))
+    neighbours = set()
+    for step in (dense, sparse):
+        for index in range(step.observations.shape[0]):
+            observation, incoming, towards = step.robot(index)
+            neighbours.add(len(towards))
+            logits = run(observation, incoming, towards)
+            np.testing.assert_allclose(logits, step.logits[index].numpy(), atol=1e-4)
+    assert 0 in neighbours and len(neighbours) > 2
 
 
 def test_export_rejects_what_it_cannot_export(tmp_path):

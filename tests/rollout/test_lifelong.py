@@ -108,7 +108,7 @@ def test_a_robot_given_a_new_goal_plans_for_it(name, execution, crowd) -> None:
     [outcome, _] = lifelong_rollout(policy, obstacles, starts, tasks, 20)
     assert outcome.goals_reached.sum() > 0 and (policy.goals != goals).any()
     fields = policy.fields.fields()
-    fresh = distance_fields(obstacles, policy.goals, pad=policy.fields.pad)
+    fresh = distance_fields(obstacles, policy.goals)
     assert (fields == fresh).all()
     if policy.execution.swap:
         expected = swap_guides(GoalFields(obstacles, policy.goals))

@@ -82,7 +82,7 @@ def test_priority_clock() -> None:
     assert np.allclose(again[1], epsilon[1] + 2)
 
 
-def test_swap_guides_read_any_padding_of_the_distance_fields_alike() -> None:
+def test_swap_guides_read_the_bfs_distances_searched_or_not() -> None:
     from tokf.world.fields import GoalFields
     from tokf.world.grid import distance_fields
     from tokf.world.pibt import swap_guides
@@ -91,17 +91,18 @@ def test_swap_guides_read_any_padding_of_the_distance_fields_alike() -> None:
     grid = GridMap.random(9, 11, 0.25, rng)
     goals = sample_instance(grid, 4, rng).goals[None]
     obstacles = grid.obstacles[None]
-    plain = swap_guides(GoalFields(obstacles, goals, pad=1))[0]
+    plain = swap_guides(GoalFields(obstacles, goals))[0]  # nothing searched: reads search
     bfs = distance_fields(obstacles, goals)[0].reshape(4, -1)
     for agent in range(4):
         for cell in np.flatnonzero(bfs[agent] >= 0).tolist():
             assert plain.to_goal(agent, cell) == bfs[agent, cell]
-    for pad in (2, 5):  # PIBT's padded fields; a learned policy's
-        padded = swap_guides(GoalFields(obstacles, goals, pad=pad))[0]
-        assert padded.goals == plain.goals and padded.free == plain.free
-        for agent in range(4):
-            for cell in range(9 * 11):
-                assert padded.to_goal(agent, cell) == plain.to_goal(agent, cell)
+    searched = GoalFields(obstacles, goals)
+    searched.fields()  # every box spans the map already
+    held = swap_guides(searched)[0]
+    assert held.goals == plain.goals and held.free == plain.free
+    for agent in range(4):
+        for cell in range(9 * 11):
+            assert held.to_goal(agent, cell) == plain.to_goal(agent, cell)
     # Blocked cells read a large distance (never "closer"), whatever the fields said there.
     blocked = int(np.flatnonzero(grid.obstacles.ravel())[0])
     assert plain.to_goal(0, blocked) > 9 * 11

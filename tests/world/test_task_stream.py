@@ -149,13 +149,13 @@ def test_a_retargeted_swap_guide_equals_a_fresh_one() -> None:
     goals = cells[rng.choice(len(cells), 5, replace=False)][None]
     new_goals = goals.copy()
     new_goals[0, [1, 3]] = cells[rng.choice(len(cells), 2, replace=False)]
-    fields = GoalFields(obstacles, goals, pad=1)
+    fields = GoalFields(obstacles, goals)
     (guide,) = swap_guides(fields)
     changed = np.zeros((1, 5), dtype=bool)
     changed[0, [1, 3]] = True
     fields.retarget(new_goals, changed)
     guide.refresh(0)
-    (expected,) = swap_guides(GoalFields(obstacles, new_goals, pad=2))  # any padding
+    (expected,) = swap_guides(GoalFields(obstacles, new_goals))
     assert guide.goals == expected.goals
     assert all(
         guide.to_goal(agent, cell) == expected.to_goal(agent, cell)

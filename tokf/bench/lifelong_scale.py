@@ -10,15 +10,19 @@ Settings: ``warehouse:N`` is N robots on a 140 x 500 warehouse floor
 256 x 256 random map (10 % obstacles); starts distinct free cells of the largest component,
 goals from the seeded generator (POGEMA's rule, :class:`tokf.world.lifelong.TaskStream`). A
 policy is ``name`` or ``name:execution``. Each row runs in a fresh process so that peak memory
-is the row's own: the one-off setup (``reset``: every robot's distance field), then ``--steps``
-steps, each split into new goals (the fields of goals the store does not hold), observation,
-communication graph, forward pass, execution (action ranking + PIBT), the world's step, with
-every joint move checked against SPEC §1 by the world's independent checker. The decision stays
-decentralized: each robot's own window and its neighbours' messages.
+is the row's own: the one-off setup (``reset``), then ``--steps`` steps, each split into new
+goals (the store's bookkeeping), observation, communication graph, forward pass, execution
+(action ranking + PIBT), the world's step, with every joint move checked against SPEC §1 by the
+world's independent checker. The distance fields are searched where they are first read (each a
+box around its goal and the cells read: :mod:`tokf.world.fields`), so their searches are inside
+those parts; ``searches`` is their share, and the first step, which searches every robot's
+field, is reported apart. The decision stays decentralized: each robot's own window and its
+neighbours' messages.
 
 Reports medians per step; throughput is goals reached per step over the run (a short run from
 random starts: read it as a rate, not as the episode's score); peak memory is the process's
-high-water mark above what it held before the case (imports and model), and the fields' share.
+high-water mark above what it held before the case (imports and model), and the fields' share
+(``box/map``: the cells a field holds on average, over the map's).
 """
 
 from __future__ import annotations
@@ -60,7 +64,7 @@ def floor(kind: str) -> np.ndarray:
 def measure(policy_spec: str, setting: str, steps: int) -> dict:
     """One row in this process (call in a fresh one: :func:`main` does)."""
     from tokf.rollout.evaluate import resident_memory_mb
-    from tokf.rollout.policy import load_policy
+    from tokf.rollout.policy import LearnedPolicy, load_policy
     from tokf.world.grid import largest_component
     from tokf.world.lifelong import TaskStream
     from tokf.world.step import joint_move_conflicts, shield
@@ -82,20 +86,31 @@ def measure(policy_spec: str, setting: str, steps: int) -> dict:
     policy.reset(obstacles[None], tasks.goals)
     setup = time.perf_counter() - clock
     positions = starts
-    times: dict[str, list[float]] = {part: [] for part in (*PARTS, "step")}
+    learned = isinstance(policy, LearnedPolicy)
+    times: dict[str, list[float]] = {part: [] for part in (*PARTS, "step", "searches")}
     reached, invalid = 0, 0
-    for _ in range(steps):
+    for step in range(steps):
+        fields = getattr(policy, "fields", None)
+        searching = 0.0 if fields is None else fields.search_seconds
         clock = time.perf_counter()
         changed = (tasks.goals != policy.goals).any(-1)
         if changed.any():
             policy._retarget(positions, tasks.goals.copy(), changed)
         times["new_goals"].append(time.perf_counter() - clock)
-        actions, act = timed_act(policy, positions, times)
+        actions, _ = timed_act(policy, positions, times)
         clock = time.perf_counter()
         moved = shield(obstacles[None], positions, actions, rng).positions
         tasks_reached = tasks.update(moved)
         times["world"].append(time.perf_counter() - clock)
-        times["step"].append(times["new_goals"][-1] + act + times["world"][-1])
+        searches = 0.0 if fields is None else fields.search_seconds - searching
+        if learned:
+            # Its decision is timed piece by piece first, where the fields are searched, and
+            # computed again in act, which the execution part is act less: that second
+            # decision searched nothing.
+            times["execution"][-1] += searches
+        times["step"].append(sum(times[part][-1] for part in PARTS if len(times[part]) > step))
+        if fields is not None:  # inside the parts that read the fields first
+            times["searches"].append(searches)
         invalid += len(joint_move_conflicts(obstacles, positions[0], moved[0]))
         reached += int(tasks_reached.sum())
         positions = moved
@@ -111,6 +126,10 @@ def measure(policy_spec: str, setting: str, steps: int) -> dict:
         "invalid_moves": invalid,
         "peak_mb": resident_memory_mb(peak=True) - before,
         "fields_mb": 0.0 if fields is None else fields.nbytes / 2**20,
+        "field_cells": 0 if fields is None else fields.cells_held,
+        "fields_searched_goals": 0 if fields is None else fields.fields_held,
+        "first_step_s": times["step"][0],
+        "map_cells": int(obstacles.size),
         "fields_searched": 0 if fields is None else fields.searched,
     }
 
@@ -131,8 +150,9 @@ def main(argv: list[str]) -> None:
         return
     print(f"median step of {args.steps} lifelong steps, {args.threads} torch threads; ms per part")
     header = f"{'policy':<30}{'setting':>17}{'setup s':>9}"
-    header += "".join(f"{part:>12}" for part in (*PARTS, "step"))
-    print(header + f"{'goals/step':>11}{'invalid':>8}{'peak MB':>9}{'fields MB':>10}")
+    header += "".join(f"{part:>12}" for part in (*PARTS, "step", "searches"))
+    header += f"{'1st step s':>11}{'goals/step':>11}{'invalid':>8}{'peak MB':>9}{'fields MB':>10}"
+    print(header + f"{'box/map':>8}")
     for spec in args.policies:
         for setting in args.settings:
             command = [sys.executable, "-m", "tokf.bench", "lifelong_scale", "--child", spec]
@@ -143,10 +163,13 @@ def main(argv: list[str]) -> None:
                 continue
             row = json.loads(done.stdout.strip().splitlines()[-1])
             parts = "".join(
-                f"{row['step_ms'].get(part, float('nan')):>12.1f}" for part in (*PARTS, "step")
+                f"{row['step_ms'].get(part, float('nan')):>12.1f}"
+                for part in (*PARTS, "step", "searches")
             )
+            held = row["field_cells"] / max(row["fields_searched_goals"], 1) / row["map_cells"]
             print(
-                f"{spec:<30}{setting:>17}{row['setup_s']:>9.2f}{parts}{row['throughput']:>11.1f}"
-                f"{row['invalid_moves']:>8}{row['peak_mb']:>9.0f}{row['fields_mb']:>10.0f}",
+                f"{spec:<30}{setting:>17}{row['setup_s']:>9.2f}{parts}{row['first_step_s']:>11.2f}"
+                f"{row['throughput']:>11.1f}{row['invalid_moves']:>8}{row['peak_mb']:>9.0f}"
+                f"{row['fields_mb']:>10.0f}{held:>8.3f}",
                 flush=True,
             )

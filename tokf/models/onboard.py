@@ -2,8 +2,8 @@
 
 A trained :class:`tokf.models.Policy` computes every agent's logits at once over the batched
 communication graph. On a robot the same numbers come from its own field of view and what its
-neighbours send, in ``rounds`` exchanges per step (K for GraphSAGE / TOKF, K - 1 for the graph
-filter, 0 for CNN-only):
+neighbours send, in ``rounds`` exchanges per step (K for GraphSAGE / TOKF and GATv2, K - 1 for
+the graph filter, 0 for CNN-only):
 
 1. ``state = encode(observation)``: its knowledge vector from its ``C x fov x fov`` view.
 2. For ``round`` in ``0 .. rounds-1``: broadcast ``outgoing(round, state, num_neighbours)``;
@@ -19,8 +19,10 @@ tokf inside: :func:`torch.jit.script` compiles it and :func:`torch.onnx.export` 
 The arithmetic is the batched layers' (:mod:`tokf.models.graph`) written per node:
 GraphSAGE's mean over the neighbours (0 with none), TOKF's factors ``2 θ / (θ_t + θ_b)``,
 the graph filter's ``S = D^-1/2 A D^-1/2`` as messages pre-scaled by the sender's
-``1 / sqrt(degree)`` and summed by the receiver times its own. Neighbour sampling is off (as
-in evaluation with ``eval_sampling=full``).
+``1 / sqrt(degree)`` and summed by the receiver times its own, GATv2's attention as a softmax
+over the robot's neighbours and itself (its self loop's edge feature the mean of its
+neighbours', as PyG fills it). Neighbour sampling is off (as in evaluation with
+``eval_sampling=full``).
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ import copy
 
 import torch
 from torch import Tensor, nn
+from torch.nn import functional
+from torch_geometric.nn import GATv2Conv
 
 from tokf.models.graph import THETA_MIN, GSOConv, TOKFSAGEConv, sage_output
 from tokf.models.policy import Policy
@@ -70,6 +74,51 @@ class _SageRound(nn.Module):
         return sage_output(out + self.bias, self.activation, self.normalize)
 
 
+def _linear(layer: nn.Module) -> nn.Linear:
+    """A plain :class:`torch.nn.Linear` with ``layer``'s weights (PyG's ``Linear`` has lazy
+    initialisation hooks TorchScript does not compile)."""
+    weight = layer.weight.detach()
+    bias = getattr(layer, "bias", None)
+    plain = nn.Linear(weight.shape[1], weight.shape[0], bias=bias is not None)
+    plain.weight.data.copy_(weight)
+    if bias is not None:
+        plain.bias.data.copy_(bias.detach())
+    return plain
+
+
+class _GatRound(nn.Module):
+    """One GATv2Conv layer (heads averaged, a self loop whose edge feature is the mean of the
+    incoming ones, as PyG adds it) for a single receiving robot."""
+
+    def __init__(self, conv: GATv2Conv, activation: bool) -> None:
+        super().__init__()
+        if conv.share_weights or conv.concat or conv.res is not None:
+            raise ValueError("no onboard form for GATv2 with shared weights, concat or residual")
+        self.heads, self.channels = int(conv.heads), int(conv.out_channels)
+        self.lin_source, self.lin_target = _linear(conv.lin_l), _linear(conv.lin_r)
+        self.lin_edge = _linear(conv.lin_edge)
+        self.register_buffer("att", conv.att.detach().clone().reshape(self.heads, self.channels))
+        self.register_buffer("bias", conv.bias.detach().clone())
+        self.negative_slope = float(conv.negative_slope)
+        self.activation = activation
+
+    def forward(self, state: Tensor, incoming: Tensor, towards: Tensor) -> Tensor:
+        heads, channels = self.heads, self.channels
+        edge = towards.to(state.dtype).unsqueeze(-1)  # M x 1
+        # The self loop's edge feature: the mean over the neighbours (0 with none). The count
+        # as a tensor, so that an exported graph keeps the neighbour count symbolic.
+        count = torch.ones_like(edge[:, 0]).sum().clamp(min=1.0)
+        edge = torch.cat([edge, edge.sum(0, keepdim=True) / count])  # M + 1 x 1
+        senders = torch.cat([incoming, state.unsqueeze(0)])  # the neighbours, then itself
+        source = self.lin_source(senders).reshape(-1, heads, channels)
+        target = self.lin_target(state).reshape(1, heads, channels)
+        mixed = source + target + self.lin_edge(edge).reshape(-1, heads, channels)
+        scores = (functional.leaky_relu(mixed, self.negative_slope) * self.att).sum(-1)
+        weights = torch.softmax(scores, dim=0)  # M + 1 x heads
+        out = (source * weights.unsqueeze(-1)).sum(0).mean(0) + self.bias
+        return out.relu() if self.activation else out
+
+
 class OnboardPolicy(nn.Module):
     """A trained policy's per-robot decision (see the module docs for the protocol)."""
 
@@ -88,6 +137,7 @@ class OnboardPolicy(nn.Module):
         self.head = policy.head
         self.kind: str = graph.kind
         self.sage = nn.ModuleList()
+        self.gat = nn.ModuleList()
         self.gso: nn.Module = nn.Identity()
         self.gso_activation = False
         if graph.kind in ("sage", "tokf_sage"):
@@ -98,6 +148,13 @@ class OnboardPolicy(nn.Module):
             self.gso = layer.lin
             self.gso_activation = layer.activation
             self.rounds = layer.taps - 1
+        elif graph.kind == "gat":
+            last = len(graph.layers) - 1
+            self.gat.extend(
+                _GatRound(conv, graph.activate_last or index < last)
+                for index, conv in enumerate(graph.layers)
+            )
+            self.rounds = len(self.gat)
         elif graph.kind == "none":  # CNN-only: no messages
             self.rounds = 0
         else:  # a family this per-robot form does not know: refuse, never export it wrong
@@ -132,6 +189,9 @@ class OnboardPolicy(nn.Module):
             shifted = incoming.sum(0) * count.rsqrt()
             return torch.cat([state, shifted])
         for index, layer in enumerate(self.sage):
+            if index == round:
+                state = layer(state, incoming, towards)
+        for index, layer in enumerate(self.gat):
             if index == round:
                 state = layer(state, incoming, towards)
         return state
@@ -173,6 +233,13 @@ def record_messages(
             for conv in graph.layers:
                 messages.append(state)
                 state = conv(state, edge_index, towards if conv.weighted else None)
+        elif graph.kind == "gat":  # GraphStack's attention layers, each round's input kept
+            edge_attr = towards.to(state.dtype).unsqueeze(-1)
+            for index, conv in enumerate(graph.layers):
+                messages.append(state)
+                state = conv(state, edge_index, edge_attr)
+                if graph.activate_last or index < len(graph.layers) - 1:
+                    state = state.relu()
         elif graph.kind == "gso":
             taps = [state]
             for _ in range(graph.layers[0].taps - 1):  # OnboardPolicy's rounds
@@ -191,13 +258,14 @@ def record_messages(
 class OnnxDecision(nn.Module):
     """:meth:`OnboardPolicy.forward` with one input per round (ONNX takes no lists):
     ``forward(observation, [towards,] incoming_0, ..., incoming_{rounds-1}) -> logits``;
-    ``towards`` only for models that weight neighbours (TOKF), as an exporter fixes the shape
-    of an input nothing reads. :attr:`input_names` names them in order."""
+    ``towards`` only for models that read it (TOKF's weights, GATv2's edge feature), as an
+    exporter fixes the shape of an input nothing reads. :attr:`input_names` names them in
+    order."""
 
     def __init__(self, onboard: OnboardPolicy) -> None:
         super().__init__()
         self.onboard = onboard
-        self.weighted = any(layer.weighted for layer in onboard.sage)
+        self.weighted = any(layer.weighted for layer in onboard.sage) or len(onboard.gat) > 0
         names = ["observation"] + (["towards"] if self.weighted else [])
         self.input_names = names + [f"incoming_{k}" for k in range(onboard.rounds)]
 

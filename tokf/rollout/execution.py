@@ -217,7 +217,7 @@ class ScoredPolicy(BatchAxisPolicy):
     Subclasses implement ``_scores(positions) -> B x N x 5`` (higher is better; any real
     numbers, logits for a learned policy) and, where they compute something once per episode,
     ``_prepare(obstacles, goals)``. One that reads its robots' distances to their goals says so
-    in ``_field_pad``: ``self.fields`` (:class:`tokf.world.fields.GoalFields`) then holds them,
+    in ``_reads_fields``: ``self.fields`` (:class:`tokf.world.fields.GoalFields`) then holds them,
     for it and for the execution alike, and follows the robots' goals (lifelong use).
     """
 
@@ -230,11 +230,10 @@ class ScoredPolicy(BatchAxisPolicy):
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def _field_pad(self) -> int | None:
-        """The border the subclass reads its robots' distance fields with (``self.fields``,
-        one :class:`tokf.world.fields.GoalFields` for the subclass and the execution), or
-        None where it reads none."""
-        return None
+    def _reads_fields(self) -> bool:
+        """Whether the subclass reads its robots' distance fields (``self.fields``, one
+        :class:`tokf.world.fields.GoalFields` for the subclass and the execution)."""
+        return False
 
     def _reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         self.obstacles, self.goals = obstacles, goals
@@ -242,9 +241,8 @@ class ScoredPolicy(BatchAxisPolicy):
         # the greedy ranking of looping robots): made once an episode, renewed for new goals.
         execution = self.execution
         needed = execution.swap or execution.greedy_when_stuck or execution.distance_weight > 0
-        pad = self._field_pad()
-        if pad is not None or needed:
-            self.fields = GoalFields(obstacles, goals, pad=max(pad or 0, 1))
+        if self._reads_fields() or needed:
+            self.fields = GoalFields(obstacles, goals)
         else:
             self.fields = None
         self._prepare(obstacles, goals)
@@ -302,7 +300,7 @@ class ScoredPolicy(BatchAxisPolicy):
     def _move_distances(self, positions: np.ndarray, far: int = UNREACHABLE) -> np.ndarray:
         """``B x N x 5``: the BFS distance to the robot's goal of each move's cell (``far``
         for moves off the map, into obstacles or to cells that cannot reach the goal)."""
-        target = positions[..., None, :] + ACTIONS  # at most one cell off the map: pad >= 1
+        target = positions[..., None, :] + ACTIONS
         return self.fields.at(target[..., 0], target[..., 1], far=far)
 
     def _distance_biased(self, scores: np.ndarray, positions: np.ndarray) -> np.ndarray:

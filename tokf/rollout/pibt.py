@@ -21,8 +21,8 @@ class PibtPolicy(ScoredPolicy):
         self.execution = execution or Execution(shield="pibt")
         self.name = name
 
-    def _field_pad(self) -> int:
-        return 1  # the five moves of any cell
+    def _reads_fields(self) -> bool:
+        return True  # the five moves of every robot
 
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         num_agents = positions.shape[1]

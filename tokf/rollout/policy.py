@@ -63,9 +63,9 @@ class LearnedPolicy(ScoredPolicy):
         self.device = torch.device(device)
         self.name = name
 
-    def _field_pad(self) -> int | None:
+    def _reads_fields(self) -> bool:
         # The cost-to-go channel reads each robot's distance field over its window.
-        return self.obs_radius if self.cost_to_go else None
+        return self.cost_to_go
 
     def _cost_to_go_fields(self) -> GoalFields | None:
         return self.fields if self.cost_to_go else None

@@ -328,31 +328,35 @@ def distance_field(obstacles: np.ndarray, source: tuple[int, int]) -> np.ndarray
     return np.array(dist, dtype=np.int32).reshape(height, width)
 
 
-def largest_component(obstacles: np.ndarray) -> np.ndarray:
-    """Mask of the largest 4-connected free component (ties: the first found in row order)."""
+def component_labels(obstacles: np.ndarray) -> np.ndarray:
+    """``H x W`` int32: each free cell's 4-connected component, numbered in row order of its
+    first cell; ``-1`` on obstacles."""
     height, width = obstacles.shape
     blocked = np.asarray(obstacles, dtype=bool).ravel().tolist()
     label = [-1] * (height * width)
-    best_label, best_size, current = -1, 0, 0
+    current = 0
     for start in range(height * width):
         if blocked[start] or label[start] >= 0:
             continue
         label[start] = current
         stack = [start]
-        size = 0
         while stack:
             cell = stack.pop()
-            size += 1
             for n in _neighbours(cell, height, width):
                 if label[n] < 0 and not blocked[n]:
                     label[n] = current
                     stack.append(n)
-        if size > best_size:
-            best_label, best_size = current, size
         current += 1
-    if best_size == 0:
-        return np.zeros((height, width), dtype=bool)
-    return (np.array(label, dtype=np.int32) == best_label).reshape(height, width)
+    return np.array(label, dtype=np.int32).reshape(height, width)
+
+
+def largest_component(obstacles: np.ndarray) -> np.ndarray:
+    """Mask of the largest 4-connected free component (ties: the first found in row order)."""
+    labels = component_labels(obstacles)
+    sizes = np.bincount(labels[labels >= 0].ravel())
+    if sizes.size == 0:
+        return np.zeros(labels.shape, dtype=bool)
+    return labels == int(np.argmax(sizes))
 
 
 # Action of a unit displacement (dr, dc), indexed by (dr + 1) * 3 + (dc + 1).

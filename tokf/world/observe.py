@@ -96,7 +96,7 @@ def cost_to_go_window(
     ``distances`` as :func:`tokf.world.grid.distance_fields` gives them, ``H x W`` per field,
     or with ``padded``, already padded by ``radius`` (``distance_fields(..., pad=radius)``),
     which a rollout computes once instead of padding every field at every step; or the
-    robots' :class:`tokf.world.fields.GoalFields` (padded by at least ``radius``).
+    robots' :class:`tokf.world.fields.GoalFields`.
     """
     clip = COST_TO_GO_CLIP
     if isinstance(distances, GoalFields):

@@ -148,27 +148,36 @@ class SwapGuide:
 
     def __post_init__(self) -> None:
         height, width = self.fields.obstacles.shape[1:]
-        pad = self.fields.pad
         self.width = width
-        rows, cols = np.divmod(np.arange(height * width), width)
-        # A map cell's flat index in a padded field: the rule reads map cells only.
-        self._padded = ((rows + pad) * (width + 2 * pad) + cols + pad).tolist()
+        cells = np.arange(height * width)
+        self._rows, self._cols = (part.tolist() for part in np.divmod(cells, width))
         self.refresh(self.case)
 
     def refresh(self, case: int) -> None:
         """Read the fields again, as case ``case`` of the store (its index after a ``keep``)."""
         self.case = case
-        table = self.fields.table
-        cells = table.shape[1] * table.shape[2]
-        # ndarray.item on the flat table: the rule's lookups are scalar, and this is the
-        # fastest scalar read NumPy has.
-        self._distance = table.reshape(-1).item
-        self._base = (self.fields.slot[case] * cells).tolist()
         goals = self.fields.goals[case]
         self.goals = (goals[:, 0] * self.width + goals[:, 1]).tolist()
+        self._version = -1  # the boxes' places are read again at the next lookup
 
     def to_goal(self, agent: int, cell: int) -> int:
-        return self._distance(self._base[agent] + self._padded[cell])
+        """The agent's distance to its goal from ``cell`` (a map cell; the store's sentinel
+        where the goal cannot be reached)."""
+        fields = self.fields
+        if self._version != fields.version:  # a box moved or grew: where each one lies now
+            self._places = fields.places(fields.slot[self.case])
+            # ndarray.item on the pool: the rule's lookups are scalar, and this is the
+            # fastest scalar read NumPy has.
+            self._distance = fields.pool.item if len(fields.pool) else None
+            self._version = fields.version
+        row, col = self._rows[cell], self._cols[cell]
+        top, bottom, left, right, offset = self._places[agent]
+        if top <= row <= bottom and left <= col <= right:
+            found = self._distance(offset + (row - top) * (right - left + 1) + col - left)
+            if found != fields.unknown:
+                return found
+        slot = fields.slot[self.case, agent : agent + 1]  # not held yet: the store searches
+        return int(fields.read(slot, np.array([row]), np.array([col]))[0])
 
     def neighbours(self, cell: int) -> list[int]:
         """The free cells next to ``cell`` (memoized: the map does not change)."""
