@@ -127,7 +127,7 @@ def measure(policy_spec: str, setting: str, steps: int) -> dict:
         "peak_mb": resident_memory_mb(peak=True) - before,
         "fields_mb": 0.0 if fields is None else fields.nbytes / 2**20,
         "field_cells": 0 if fields is None else fields.cells_held,
-        "fields_searched_goals": 0 if fields is None else fields.fields_held,
+        "fields_held": 0 if fields is None else fields.fields_held,
         "first_step_s": times["step"][0],
         "map_cells": int(obstacles.size),
         "fields_searched": 0 if fields is None else fields.searched,
@@ -166,7 +166,7 @@ def main(argv: list[str]) -> None:
                 f"{row['step_ms'].get(part, float('nan')):>12.1f}"
                 for part in (*PARTS, "step", "searches")
             )
-            held = row["field_cells"] / max(row["fields_searched_goals"], 1) / row["map_cells"]
+            held = row["field_cells"] / max(row["fields_held"], 1) / row["map_cells"]
             print(
                 f"{spec:<30}{setting:>17}{row['setup_s']:>9.2f}{parts}{row['first_step_s']:>11.2f}"
                 f"{row['throughput']:>11.1f}{row['invalid_moves']:>8}{row['peak_mb']:>9.0f}"
