@@ -33,7 +33,7 @@ import numpy as np
 
 from tokf.expert.solution import Solution, SolverError, SolverTimeout
 from tokf.world.fields import GoalFields
-from tokf.world.grid import ACTIONS, FAR, distance_fields
+from tokf.world.grid import ACTIONS, FAR
 from tokf.world.instance import Instance
 from tokf.world.pibt import pibt_case, swap_guides
 
@@ -66,8 +66,10 @@ class LaCAM:
         self.height, self.width = obstacles.shape
         self.num_agents = instance.num_agents
         self.rng = np.random.default_rng(seed)
-        # One padded BFS field per agent: the five moves of any cell are plain lookups.
-        self.distance = distance_fields(obstacles[None], instance.goals[None], pad=1, far=FAR)[0]
+        # One padded BFS field per agent: the five moves of any cell are plain lookups. The store
+        # reads every cell, so each goal is searched once, over the map, for these and for swap.
+        fields = GoalFields(obstacles[None], instance.goals[None])
+        self.distance = fields.fields(far=FAR, pad=1)[0]
         starts = np.asarray(instance.starts, dtype=np.int64)
         goals = np.asarray(instance.goals, dtype=np.int64)
         agents = np.arange(self.num_agents)
@@ -80,7 +82,7 @@ class LaCAM:
         self.goals = goals[:, 0] * self.width + goals[:, 1]
         self.swap = None
         if swap:  # PIBT with swap as the configuration generator (LaCAM2's)
-            (self.swap,) = swap_guides(GoalFields(obstacles[None], instance.goals[None]))
+            (self.swap,) = swap_guides(fields)
         self.expanded = 0  # high-level nodes created
         self.generated = 0  # configuration generator calls
 
