@@ -12,3 +12,4 @@ give_way: null          # true (pibt): a pushed robot tries every other cell bef
 swap: null              # true (pibt): robots that must pass in a corridor back up to a junction
 make_way: null          # true (with swap): a pushed robot steps out of its pusher's way
 distance_weight: null  # w >= 0: rank by log-probability minus w x each move's BFS distance to the goal
+repair_after: null     # n > 0 (pibt): robots not closer to their goals for n steps plan with their neighbours (windowed PBS)

@@ -12,3 +12,4 @@ give_way: false
 swap: false
 make_way: false
 distance_weight: 0.0
+repair_after: 0

@@ -50,6 +50,14 @@ EXECUTIONS = [
         "stuck_ranking": "distance",
         "stuck_until_goal": True,
     },
+    {
+        "action_selection": "argmax",
+        "shield": "pibt",
+        "swap": True,
+        "make_way": True,
+        "give_way": True,
+        "repair_after": 2,
+    },
 ]
 
 
@@ -135,6 +143,10 @@ def test_bad_execution_settings_name_the_problem() -> None:
         Execution(shield="pibt", make_way=True)
     with pytest.raises(ValueError, match="distance_weight"):
         Execution(distance_weight=-1)
+    with pytest.raises(ValueError, match="repair_after must be >= 0"):
+        Execution(shield="pibt", repair_after=-1)
+    with pytest.raises(ValueError, match="repair_after is an option of shield='pibt'"):
+        Execution(shield="naive", repair_after=8)
 
 
 class Oscillate(ScoredPolicy):

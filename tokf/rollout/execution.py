@@ -34,6 +34,10 @@ way to word it. The settings:
   it, a step away ``e^(2w)`` times. 0: the scores alone; large: the distances rank and the
   policy breaks their ties. The robot's own distance field, as the
   cost-to-go channel reads it: the decision stays decentralized.
+- ``repair_after`` (n > 0, ``pibt``): a robot whose distance to its goal has not reached a new
+  low for n steps and the robots within a few cells of it plan their next steps together by
+  windowed PBS, the others standing as obstacles, and follow that plan under PIBT
+  (:mod:`tokf.rollout.repair`): a neighbourhood's search where the greedy rules go in circles.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``. In
@@ -52,6 +56,7 @@ import numpy as np
 import yaml
 
 from tokf.rollout.base import BatchAxisPolicy, case_rngs
+from tokf.rollout.repair import LocalRepair
 from tokf.world.fields import GoalFields
 from tokf.world.grid import ACTIONS, FAR, IDLE, UNREACHABLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
@@ -78,6 +83,7 @@ class Execution:
     swap: bool = False
     make_way: bool = False
     distance_weight: float = 0.0
+    repair_after: int = 0
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -111,6 +117,12 @@ class Execution:
             raise ValueError(f"distance_weight must be >= 0, got {self.distance_weight}")
         if self.make_way and not self.swap:
             raise ValueError("make_way is an option of swap (it reads its distances): set swap")
+        if self.repair_after < 0:
+            raise ValueError(f"repair_after must be >= 0, got {self.repair_after}")
+        if self.repair_after and self.shield != "pibt":
+            raise ValueError(
+                f"repair_after is an option of shield='pibt', got shield={self.shield!r}"
+            )
 
     @property
     def greedy_when_stuck(self) -> bool:
@@ -143,6 +155,8 @@ class Execution:
         parts += [words for key, words in flags.items() if getattr(self, key)]
         if self.distance_weight:
             parts.append(f"distance x{self.distance_weight:g}")
+        if self.repair_after:
+            parts.append(f"repair {self.repair_after}")
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -240,7 +254,12 @@ class ScoredPolicy(BatchAxisPolicy):
         # One store of distance fields for every reader (the subclass's scores, swap's guides,
         # the greedy ranking of looping robots): made once an episode, renewed for new goals.
         execution = self.execution
-        needed = execution.swap or execution.greedy_when_stuck or execution.distance_weight > 0
+        needed = (
+            execution.swap
+            or execution.greedy_when_stuck
+            or execution.distance_weight > 0
+            or execution.repair_after > 0
+        )
         if self._reads_fields() or needed:
             self.fields = GoalFields(obstacles, goals)
         else:
@@ -255,6 +274,11 @@ class ScoredPolicy(BatchAxisPolicy):
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
         self._guides = swap_guides(self.fields) if self.execution.swap else None
+        self._repair = (
+            LocalRepair(obstacles, goals.shape[1], execution.repair_after)
+            if execution.repair_after
+            else None
+        )
 
     def _retarget(self, positions: np.ndarray, goals: np.ndarray, changed: np.ndarray) -> None:
         if self.execution.shield == "pibt":
@@ -272,6 +296,8 @@ class ScoredPolicy(BatchAxisPolicy):
         if self._guides is not None:
             for case in np.flatnonzero(changed.any(1)).tolist():
                 self._guides[case].refresh(case)
+        if self._repair is not None:
+            self._repair.forget(changed)
 
     def _stuck(self, positions: np.ndarray) -> np.ndarray:
         """``B x N``: off its goal and going in circles for ``stuck_steps`` steps (every cell it
@@ -326,6 +352,8 @@ class ScoredPolicy(BatchAxisPolicy):
             self._guides = [self._guides[case] for case in cases.tolist()]
             for index, guide in enumerate(self._guides):
                 guide.refresh(index)
+        if self._repair is not None:
+            self._repair.keep(cases)
         self._keep(cases)
         return True
 
@@ -363,15 +391,24 @@ class ScoredPolicy(BatchAxisPolicy):
         arrived = on_goal if self._arrived is None else on_goal | self._arrived
         self._arrived = None
         self._priorities = update_priorities(self._priorities, self._epsilon, arrived)
+        priorities = self._priorities
+        if self._repair is not None:
+            here = positions[..., None, :]
+            distances = self.fields.at(here[..., 0], here[..., 1], far=FAR)[..., 0]
+            rankings, priorities = self._repair.steer(
+                positions, distances, self.goals, rankings, priorities
+            )
         actions = pibt_moves(
             self.obstacles,
             positions,
             rankings,
-            self._priorities,
+            priorities,
             self.goals,
             give_way=execution.give_way,
             guides=self._guides,
             make_way=execution.make_way,
         )
         self.overridden = actions != rankings[..., 0]
+        if self._repair is not None:
+            self._repair.followed(actions, rankings)
         return actions

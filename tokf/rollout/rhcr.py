@@ -205,7 +205,7 @@ class RhcrPolicy(BatchAxisPolicy):
         for agent, cell in enumerate(here):
             nxt = case.at(agent, self._step + 1)
             if nxt is not None and case.at(agent, self._step) == cell:
-                candidates.append([(_action(cell, nxt, width), nxt)])
+                candidates.append([(step_action(cell, nxt, width), nxt)])
                 planned.append(True)
             else:
                 if nxt is not None:
@@ -298,7 +298,7 @@ class RhcrPolicy(BatchAxisPolicy):
         return sorted(range(5), key=keys.__getitem__)
 
 
-def _action(cell: int, nxt: int, width: int) -> int:
+def step_action(cell: int, nxt: int, width: int) -> int:
     """The world's action (up, left, down, right, idle) from ``cell`` to the adjacent ``nxt``."""
     step = nxt - cell
     if step == 0:
