@@ -73,3 +73,15 @@ def test_lifelong_robots_given_new_goals_leave_their_plans() -> None:
 def test_the_label_says_repair() -> None:
     execution = Execution.from_dict({**UNTIL_GOAL, "repair_after": 32})
     assert execution.label().endswith("repair 32")
+
+
+def test_dropping_finished_cases_changes_no_repaired_move(monkeypatch) -> None:
+    maps, starts, goals = random_cases(batch=4, num_agents=40, size=12, seed=6)
+    horizons = np.array([6, 60, 20, 60])  # cases stop at different steps: they get dropped
+    policy = load_policy("no_learning", {**UNTIL_GOAL, "repair_after": 2})
+    dropped = rollout(policy, maps, starts, goals, horizons)
+    assert policy._repair.repairs > 0
+    monkeypatch.setattr(type(policy), "keep", lambda self, cases: False)
+    kept = rollout(policy, maps, starts, goals, horizons)
+    for a, b in zip(dropped, kept):
+        assert all(np.array_equal(p, q) for p, q in zip(a.paths, b.paths))

@@ -36,7 +36,7 @@ way to word it. The settings:
   cost-to-go channel reads it: the decision stays decentralized.
 - ``repair_after`` (n > 0, ``pibt``): a robot whose distance to its goal has not reached a new
   low for n steps and the robots within a few cells of it plan their next steps together by
-  windowed PBS, the others standing as obstacles, and follow that plan under PIBT
+  windowed PBS (the map's other robots ignored) and follow that plan under PIBT
   (:mod:`tokf.rollout.repair`): a neighbourhood's search where the greedy rules go in circles.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the

@@ -19,9 +19,10 @@ that PBS could not solve within :data:`REPAIR_TIME_LIMIT` wait ``repair_after`` 
 Every joint move stays PIBT's, so every move is valid. A group is a neighbourhood (robots a few
 cells apart, inside the communication radius) solving its own small problem, as neighbours
 would by exchanging messages: nobody plans for the whole map. Robots on their goals in the
-group are planned too (they step aside and come back). Triggers are rare where robots flow:
-on POGEMA's random maps and mazes ``repair_after: 32`` changes the moves of the episodes
-where someone is stuck that long and no other (docs/findings.md, "Local repair").
+group are planned too (they step aside and come back). Where nobody waits ``repair_after``
+steps no move changes. PBS's limit is wall clock: a repair that reaches it depends on the
+machine's speed (none did in the runs of docs/findings.md, "Local repair": groups of 2-16
+robots plan in milliseconds).
 """
 
 from __future__ import annotations
