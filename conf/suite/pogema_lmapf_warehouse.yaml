@@ -1,8 +1,10 @@
 # POGEMA's warehouse, lifelong track (LMAPF) of the POGEMA benchmark (../shared/pogema/lmapf,
 # its README): one 33x46 map, 32...192 robots x seeds 0...127, inside POGEMA 1.4.0 with the
-# settings the published rows were measured with ('@' cells hold starts only, '$' cells targets
-# only). A robot on its target gets its next one at once; judged on throughput (POGEMA's
-# avg_throughput: targets reached per step) beside RHCR, Follower, MATS-LP...
+# track's settings and POGEMA 1.4.0's reading of the map ('@' and '.' cells hold starts, '$' and
+# '.' cells targets). A robot on its target gets its next one at once; judged on throughput
+# (POGEMA's avg_throughput: targets reached per step) beside RHCR, Follower, MATS-LP... The
+# published rows were measured on other episodes (starts on '$', targets on '@' only: the suite
+# pogema_lmapf_warehouse_marks); on these they are above what robots alone reach at 32 and 64.
 #   tokf-evaluate suite=pogema_lmapf_warehouse policy=pibt out_dir=outputs/eval/pogema_lmapf_warehouse/pibt
 kind: pogema
 name: pogema_lmapf_warehouse

@@ -21,6 +21,7 @@ from tokf.suites.pogema import (
     PogemaSuite,
     lifelong_metrics,
     lifelong_metrics_match,
+    marked_tasks,
     published_rows,
     run_lifelong_suite,
     run_lifelong_team,
@@ -176,6 +177,46 @@ def test_scenario_files_give_the_episodes_the_seed_gives(pogema_python) -> None:
             assert a.reported == b.reported and a.ours["throughput"] == b.ours["throughput"]
 
 
+def test_marked_tasks_start_on_dollar_cells_and_target_at_cells() -> None:
+    rows = shipped("warehouse_marks")
+    suite = PogemaSuite.from_config(rows)
+    assert suite.name == "pogema_lmapf_warehouse_marks" and suite.tasks == "marks"
+    assert suite.grid_config == PogemaSuite.from_config(shipped("warehouse")).grid_config
+    grid = next(iter(suite.maps().values())).split()
+    starts, targets = marked_tasks("\n".join(grid), seed=3, steps=256)
+    assert len(starts) == 192 == len({tuple(s) for s in starts})  # every '$' cell, once
+    assert all(grid[r][c] == "$" for r, c in starts)
+    for start, sequence in zip(starts, targets):
+        assert all(grid[r][c] == "@" for r, c in sequence)
+        legs = zip([start, *sequence[:-1]], sequence)
+        lengths = [abs(a[0] - b[0]) + abs(a[1] - b[1]) for a, b in legs]
+        assert min(lengths) > 0 and sum(lengths) >= 256 > sum(lengths[:-1]) and len(lengths) > 1
+    again, other = marked_tasks("\n".join(grid), 3, 256), marked_tasks("\n".join(grid), 4, 256)
+    assert again == (starts, targets) and other[0] != starts
+    # A team is the first N robots of the seed's draw, whatever N.
+    episodes = PogemaSuite.from_config({**rows, "num_agents": [32, 64], "seeds": [3]}).episodes()
+    small, large = (e["grid_config"] for e in episodes)
+    assert small["agents_xy"] == starts[:32] == large["agents_xy"][:32]
+    assert small["targets_xy"] == targets[:32] and len(large["targets_xy"]) == 64
+    with pytest.raises(ValueError, match="has 192 start cells .'\\$'., fewer than 193 robots"):
+        PogemaSuite.from_config({**rows, "num_agents": [193]}).episodes()
+    with pytest.raises(ValueError, match="needs '\\$' start cells .* the map has 0 and 0"):
+        marked_tasks("...\n.#.\n...", 0, 64)
+    with pytest.raises(ValueError, match="tasks marks gives lifelong target sequences"):
+        PogemaSuite.from_config({**rows, "grid_config": {**TRACK, "on_target": "nothing"}})
+
+
+def test_pogema_runs_the_marked_episodes(pogema_python) -> None:
+    suite = lmapf_suite("warehouse_marks", agents=(32,), steps=48, seeds=[0])
+    [result] = run_lifelong_suite(PibtPolicy(), suite, progress=False)
+    grid = next(iter(suite.maps().values())).split()
+    starts, targets = marked_tasks("\n".join(grid), 0, 48)
+    assert result.paths[0].tolist() == starts[:32]
+    held = {tuple(t) for t in result.targets.reshape(-1, 2).tolist()}
+    assert held <= {tuple(t) for sequence in targets[:32] for t in sequence}
+    assert result.ours["throughput"] == result.reported["avg_throughput"] > 0
+
+
 def test_published_rows_are_read_right() -> None:
     suite = PogemaSuite.from_config(shipped("random"))
     maps = [f"validation-random-seed-00{i}" for i in range(3)]
@@ -208,7 +249,7 @@ def test_published_rows_are_read_right() -> None:
 
 
 def test_bad_settings_name_the_problem(pogema_python) -> None:
-    with pytest.raises(ValueError, match=r"tasks must be one of \('seeded', 'scenario'\)"):
+    with pytest.raises(ValueError, match=r"tasks must be one of \('seeded', 'scenario', 'marks'\)"):
         lmapf_suite(tasks="scenarios")
     with pytest.raises(ValueError, match="needs grid_config.on_target restart, not 'nothing'"):
         lmapf_suite(tasks="scenario", grid_config={**TRACK, "on_target": "nothing"})

@@ -38,7 +38,7 @@ from tokf.suites.pogema.metrics import (
 )
 from tokf.suites.pogema.process import FROM_POGEMA, TO_POGEMA, PogemaProcess
 from tokf.suites.pogema.runner import EpisodeResult, evaluate_pogema, run_suite, run_team
-from tokf.suites.pogema.suite import SIMULATORS, TASKS, PogemaSuite
+from tokf.suites.pogema.suite import SIMULATORS, TASKS, PogemaSuite, marked_tasks
 from tokf.suites.pogema.tables import (
     comparison_markdown,
     comparison_rows,
@@ -69,6 +69,7 @@ __all__ = [
     "evaluate_pogema",
     "lifelong_metrics",
     "lifelong_metrics_match",
+    "marked_tasks",
     "metrics_match",
     "pogema_episodes",
     "pogema_metrics",

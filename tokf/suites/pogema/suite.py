@@ -8,14 +8,17 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from tokf.suites import suite_from_config
 
 SIMULATORS = ("pogema", "tokf")
-# Lifelong episodes' tasks: POGEMA's seeded targets, or the benchmark's published scenarios
-# (each robot's start and target sequence, passed to POGEMA as agents_xy / targets_xy).
-TASKS = ("seeded", "scenario")
+# Lifelong episodes' tasks: POGEMA's seeded targets, the benchmark's published scenarios (each
+# robot's start and target sequence, passed to POGEMA as agents_xy / targets_xy), or starts and
+# targets drawn from the map's marks ('$' starts, '@' targets: see PogemaSuite).
+TASKS = ("seeded", "scenario", "marks")
+START_MARK, TARGET_MARK = "$", "@"
 
 
 @dataclass
@@ -30,7 +33,11 @@ class PogemaSuite:
     ``on_target: restart`` makes the suite lifelong (POGEMA's LMAPF track, judged on
     throughput). ``tasks`` says where its robots' starts and targets come from: ``seeded``,
     POGEMA's generator from ``seed``; ``scenario``, ``scenarios_file`` (the benchmark's
-    ``*-lmapf-scenarios.json``: the first ``num_agents`` robots of the episode's map and seed).
+    ``*-lmapf-scenarios.json``: the first ``num_agents`` robots of the episode's map and seed);
+    ``marks``, starts on the map's ``$`` cells and targets on its ``@`` cells only, drawn from
+    ``seed`` (:func:`marked_tasks`). POGEMA 1.4.0 reads the marks the other way round and lets
+    both share the ``.`` cells; the warehouse's published rows were measured on episodes of the
+    ``marks`` kind (its 192 ``$`` cells are the track's largest team; ``docs/findings.md``).
     """
 
     name: str
@@ -45,7 +52,7 @@ class PogemaSuite:
     batch: int | None = None  # episodes stepped together; null: a team size's all
     simulator: str = "pogema"  # or "tokf": POGEMA's episodes in tokf's world (TokfWorld)
     episodes_file: str | None = None  # simulator tokf's cache; null: see episodes_path
-    tasks: str = "seeded"  # lifelong only: seeded (POGEMA's generator) or scenario
+    tasks: str = "seeded"  # lifelong only: seeded (POGEMA's generator), scenario or marks
     scenarios_file: str | None = None  # tasks scenario: the benchmark's *-lmapf-scenarios.json
 
     def __post_init__(self) -> None:
@@ -66,9 +73,9 @@ class PogemaSuite:
             )
         if self.tasks not in TASKS:
             raise ValueError(f"suite {self.name}: tasks must be one of {TASKS}, got {self.tasks!r}")
-        if self.tasks == "scenario" and not self.lifelong:
+        if self.tasks != "seeded" and not self.lifelong:
             raise ValueError(
-                f"suite {self.name}: tasks scenario gives lifelong target sequences; it needs "
+                f"suite {self.name}: tasks {self.tasks} gives lifelong target sequences; it needs "
                 f"grid_config.on_target restart, not {settings['on_target']!r}"
             )
         if self.tasks == "scenario" and not self.scenarios_file:
@@ -159,6 +166,8 @@ class PogemaSuite:
                     config = {**self.grid_config, "map": rows, "num_agents": int(agents)}
                     if self.tasks == "scenario":
                         config.update(self._scenario_tasks(scenarios, name, int(seed), agents))
+                    elif self.tasks == "marks":
+                        config.update(self._marked_tasks(rows, name, int(seed), agents))
                     episodes.append(
                         {
                             "map_name": name,
@@ -203,3 +212,43 @@ class PogemaSuite:
             "agents_xy": scenario["agents_xy"][:agents],
             "targets_xy": scenario["targets_xy"][:agents],
         }
+
+    def _marked_tasks(self, rows: str, name: str, seed: int, agents: int) -> dict:
+        starts, targets = marked_tasks(rows, seed, self.max_episode_steps)
+        if len(starts) < agents:
+            raise ValueError(
+                f"suite {self.name}: map {name} has {len(starts)} start cells "
+                f"({START_MARK!r}), fewer than {agents} robots"
+            )
+        return {"agents_xy": starts[:agents], "targets_xy": targets[:agents]}
+
+
+def marked_tasks(rows: str, seed: int, steps: int) -> tuple[list, list]:
+    """Every robot the map has room for: a start on a ``$`` cell (a random order of them all)
+    and a target sequence on ``@`` cells (each uniform, never the cell the robot stands on),
+    long enough that its legs' Manhattan lengths add up to ``steps`` (POGEMA cycles a sequence
+    that runs out), two targets at least; drawn from ``seed``. The first N robots are the same for every N."""
+    grid = [line.strip() for line in rows.split("\n") if line.strip()]
+    cells = {
+        mark: [[r, c] for r, line in enumerate(grid) for c, char in enumerate(line) if char == mark]
+        for mark in (START_MARK, TARGET_MARK)
+    }
+    if not cells[START_MARK] or len(cells[TARGET_MARK]) < 2:
+        raise ValueError(
+            f"tasks marks needs {START_MARK!r} start cells and at least two {TARGET_MARK!r} "
+            f"target cells; the map has {len(cells[START_MARK])} and {len(cells[TARGET_MARK])}"
+        )
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(cells[START_MARK]))
+    starts = [cells[START_MARK][i] for i in order]
+    sequences = []
+    for start in starts:
+        sequence, here, length = [], start, 0
+        while length < steps or len(sequence) < 2:  # POGEMA asks for two at least
+            target = cells[TARGET_MARK][rng.integers(len(cells[TARGET_MARK]))]
+            if target != here:
+                length += abs(target[0] - here[0]) + abs(target[1] - here[1])
+                sequence.append(target)
+                here = target
+        sequences.append(sequence)
+    return starts, sequences
