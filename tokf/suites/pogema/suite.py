@@ -227,7 +227,8 @@ def marked_tasks(rows: str, seed: int, steps: int) -> tuple[list, list]:
     """Every robot the map has room for: a start on a ``$`` cell (a random order of them all)
     and a target sequence on ``@`` cells (each uniform, never the cell the robot stands on),
     long enough that its legs' Manhattan lengths add up to ``steps`` (POGEMA cycles a sequence
-    that runs out), two targets at least; drawn from ``seed``. The first N robots are the same for every N."""
+    that runs out), two targets at least; drawn from ``seed``. The first N robots are the same
+    for every N."""
     grid = [line.strip() for line in rows.split("\n") if line.strip()]
     cells = {
         mark: [[r, c] for r, line in enumerate(grid) for c, char in enumerate(line) if char == mark]
