@@ -159,6 +159,7 @@ class PogemaSuite:
         them from the i-th: each shard has every team size (a parallel run's parts take about
         equal time), and the shards of one suite are its episodes, each once."""
         scenarios = self.scenarios() if self.tasks == "scenario" else {}
+        marked: dict[tuple[str, int], tuple[list, list]] = {}  # a seed's draw, for every team
         episodes = []
         for agents in self.num_agents:
             for name, rows in self.maps().items():
@@ -167,7 +168,10 @@ class PogemaSuite:
                     if self.tasks == "scenario":
                         config.update(self._scenario_tasks(scenarios, name, int(seed), agents))
                     elif self.tasks == "marks":
-                        config.update(self._marked_tasks(rows, name, int(seed), agents))
+                        if (name, seed) not in marked:
+                            steps = self.max_episode_steps
+                            marked[name, seed] = marked_tasks(rows, int(seed), steps)
+                        config.update(self._marked_tasks(marked[name, seed], name, agents))
                     episodes.append(
                         {
                             "map_name": name,
@@ -213,8 +217,8 @@ class PogemaSuite:
             "targets_xy": scenario["targets_xy"][:agents],
         }
 
-    def _marked_tasks(self, rows: str, name: str, seed: int, agents: int) -> dict:
-        starts, targets = marked_tasks(rows, seed, self.max_episode_steps)
+    def _marked_tasks(self, draw: tuple[list, list], name: str, agents: int) -> dict:
+        starts, targets = draw
         if len(starts) < agents:
             raise ValueError(
                 f"suite {self.name}: map {name} has {len(starts)} start cells "
@@ -229,7 +233,7 @@ def marked_tasks(rows: str, seed: int, steps: int) -> tuple[list, list]:
     long enough that its legs' Manhattan lengths add up to ``steps`` (POGEMA cycles a sequence
     that runs out), two targets at least; drawn from ``seed``. The first N robots are the same
     for every N."""
-    grid = [line.strip() for line in rows.split("\n") if line.strip()]
+    grid = rows.split()  # as POGEMA reads a map's rows
     cells = {
         mark: [[r, c] for r, line in enumerate(grid) for c, char in enumerate(line) if char == mark]
         for mark in (START_MARK, TARGET_MARK)
