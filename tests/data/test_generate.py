@@ -42,9 +42,12 @@ def test_write_npz_is_byte_reproducible(tmp_path):
 
 def test_configs_compose_into_valid_specs():
     names = ("paper", "cpu", "smoke", "gen_agents", "gen_size", "demo", "li_agents", "scale")
-    for name in (*names, "mixed", "mazes"):
+    for name in (*names, "mixed", "mazes", "maze_crowds", "maze_crowds_lns"):
         spec = DatasetSpec.from_dict(data_config(name))
         assert spec.name == name
+    refined = DatasetSpec.from_dict(data_config("maze_crowds_lns"))
+    assert refined.solver.refine_rounds == 200
+    assert refined.splits == DatasetSpec.from_dict(data_config("maze_crowds")).splits
     paper = DatasetSpec.from_dict(data_config("paper"))
     assert [(s.name, s.num_maps) for s in paper.splits] == [
         ("train", 420),
@@ -71,6 +74,7 @@ def test_configs_compose_into_valid_specs():
         ({"solver": {"name": "astar"}}, "solver.name must be cbs, ecbs, lacam or rhcr"),
         ({"solver": {"name": "rhcr", "window": 3, "horizon": 5}}, "1 <= horizon <= window"),
         ({"map_kind": "cave"}, "map_kind must be one of"),
+        ({"solver": {"name": "lacam", "refine_rounds": -1}}, "refine_rounds must be >= 0"),
         ({"map_kind": "maze", "obstacle_density": 0.8}, "below 0.75"),
     ],
 )
@@ -98,6 +102,26 @@ def test_maze_splits_and_the_fingerprint_of_random_ones():
     rhcr = tiny_spec(solver={"name": "rhcr"})
     assert rhcr.to_dict()["solver"]["window"] == 10
     assert rhcr.fingerprint() != tiny_spec(solver={"name": "rhcr", "window": 12}).fingerprint()
+
+
+def test_refined_labels_are_the_same_cases_with_shorter_valid_plans():
+    crowd = {"height": 10, "width": 10, "num_agents": 24}
+    plain = tiny_spec(**crowd, solver={"name": "lacam", "swap": True})
+    refined = tiny_spec(**crowd, solver={"name": "lacam", "swap": True, "refine_rounds": 30})
+    assert "refine_rounds" not in plain.to_dict()["solver"]  # datasets made before it
+    assert refined.fingerprint() != plain.fingerprint()
+    before, _ = generate_shard(plain, plain.shards()[0])
+    after, _ = generate_shard(refined, refined.shards()[0])
+    for key in ("maps", "starts", "goals"):  # the same cases: only their plans change
+        assert np.array_equal(before[key], after[key])
+    assert (after["sum_of_costs"] <= before["sum_of_costs"]).all()
+    assert after["sum_of_costs"].sum() < before["sum_of_costs"].sum()
+    for case in range(len(after["starts"])):
+        obstacles, paths = after["maps"][after["case_map"][case]], after["paths"][case]
+        for step, (now, then) in enumerate(zip(paths, paths[1:])):
+            assert not joint_move_conflicts(obstacles, now, then), (case, step)
+        assert (paths[-1] == after["goals"][case]).all()
+        assert (paths[0] == after["starts"][case]).all()
 
 
 def test_rhcr_labels_are_valid_plans_no_worse_than_the_lower_bound():

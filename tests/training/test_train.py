@@ -240,12 +240,20 @@ def test_lifelong_recipe_learns_from_windowed_labels_and_picks_by_throughput(
 
 
 
-def test_dense_recipe_labels_crowd_states_with_windows_under_the_one_shot_execution(tmp_path):
-    data = tmp_path / "crowd"  # 24 robots on 10x10: the visited states have conflicts
+@pytest.fixture(scope="module")
+def crowd_data_dir(tmp_path_factory):
+    data = tmp_path_factory.mktemp("train") / "crowd"  # 24 robots on 10x10: states in conflict
     result = run("tokf-generate", "data=smoke", "data.height=10", "data.width=10",
                  "data.num_agents=24", "data.solver.name=lacam", f"out_dir={data}",
                  "num_workers=1", "progress=false")
     assert result.returncode == 0, result.stderr[-2000:]
+    return data
+
+
+def test_dense_recipe_labels_crowd_states_with_windows_under_the_one_shot_execution(
+    crowd_data_dir, tmp_path
+):
+    data = crowd_data_dir
     out = tmp_path / "run"
     # node_limit=0: CBS gives up on every state with a conflict, as it does in crowds
     result = run("tokf-train", "experiment=smoke", "recipe=dense", "model=tokf_sage",
@@ -261,3 +269,20 @@ def test_dense_recipe_labels_crowd_states_with_windows_under_the_one_shot_execut
     execution = read_policy_payload(out / "policy.pt")["execution"]
     assert execution["action_selection"] == "argmax" and execution["stuck_until_goal"]
     assert execution["make_way"] and execution["give_way"]
+
+
+def test_maze_repair_recipe_trains_under_the_repair_execution_it_is_deployed_with(
+    crowd_data_dir, tmp_path
+):
+    data = crowd_data_dir
+    out = tmp_path / "run"
+    result = run("tokf-train", "experiment=smoke", "recipe=maze_repair", "model=tokf_sage",
+                 "model.hops=2", "logger=csv", f"data_dir={data}", f"out_dir={out}",
+                 "datamodule.train_splits=[train]", "datamodule.valid_splits=[valid]",
+                 "callbacks.online_expert.num_cases=6", "callbacks.online_expert.node_limit=0")
+    assert result.returncode == 0, result.stderr[-3000:]
+    rounds = re.findall(r"(\d+) cases added \((\d+) windowed", result.stderr)
+    assert len(rounds) == 2 and sum(int(windowed) for _, windowed in rounds) > 0
+    execution = read_policy_payload(out / "policy.pt")["execution"]
+    assert execution["repair_after"] == 32 and execution["distance_weight"] == 1.0
+    assert execution["make_way"] and execution["stuck_until_goal"]

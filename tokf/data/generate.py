@@ -26,6 +26,7 @@ from tqdm import tqdm
 from tokf.data.shards import sha256_of, write_npz
 from tokf.data.spec import DatasetSpec, DatasetSpecError, ShardSpec, SplitSpec
 from tokf.expert import SolverError, solve_with_fallback
+from tokf.expert.lns import refine
 from tokf.io import atomic_write_text
 from tokf.world.grid import GridMap, shortest_path_lengths
 from tokf.world.instance import sample_instance
@@ -66,6 +67,12 @@ def _solve_case(grid: GridMap, split: SplitSpec, spec: DatasetSpec, rng: np.rand
         except SolverError as error:
             log.debug("case redraw %d: %s", redraw, error)
             continue
+        if settings.refine_rounds and not solution.optimal:
+            # Seeded by the case itself, not the map's stream: the same cases as unrefined
+            seed = zlib.crc32(instance.starts.tobytes() + instance.goals.tobytes())
+            solution = refine(
+                instance, solution, settings.refine_rounds, settings.time_limit, seed=seed
+            )
         return instance, solution, redraw
     # A budget too small for the split's instances: a config problem, reported as one.
     raise DatasetSpecError(

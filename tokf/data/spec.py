@@ -34,6 +34,9 @@ class SolverSettings:
     swap: bool = False  # LaCAM generates configurations with PIBT with swap (LaCAM2's)
     window: int = 10  # RHCR: steps each replan makes conflict-free
     horizon: int = 5  # RHCR: steps executed between replans
+    # Rounds of large neighbourhood search shortening every plan that is not optimal
+    # (tokf.expert.lns: LaCAM's plans in crowds, as LaCAM* and MAPF-GPT's labels); 0: none
+    refine_rounds: int = 0
 
 
 @dataclass(frozen=True)
@@ -184,6 +187,11 @@ class DatasetSpec:
                 f"{self.solver.horizon}, window={self.solver.window}"
             )
 
+        if self.solver.refine_rounds < 0:
+            raise DatasetSpecError(
+                f"solver.refine_rounds must be >= 0, got {self.solver.refine_rounds}"
+            )
+
     def shards(self) -> list[ShardSpec]:
         """Every shard of the dataset, numbered globally across splits in config order."""
         shards = []
@@ -202,6 +210,8 @@ class DatasetSpec:
             del config["solver"]["swap"]
         if "rhcr" not in (config["solver"]["name"], config["solver"]["fallback"]):
             del config["solver"]["window"], config["solver"]["horizon"]  # and before RHCR
+        if not config["solver"]["refine_rounds"]:  # and before the refinement
+            del config["solver"]["refine_rounds"]
         return config
 
     def fingerprint(self) -> str:

@@ -1,7 +1,8 @@
 """The expert of SPEC §4: optimal CBS (with CBSH2-style improvements), bounded ECBS, and
 LaCAM for instances of hundreds to thousands of agents (complete, not optimal), and RHCR's
 rolling windowed PBS executed to the end (``solver="rhcr"``: plans close to the lower bound in
-dense crowds, incomplete).
+dense crowds, incomplete). :func:`tokf.expert.lns.refine` shortens any plan by large
+neighbourhood search (MAPF-LNS), the way LaCAM* refines LaCAM's.
 
 >>> solution = solve(instance, solver="cbs", time_limit=30.0)   # doctest: +SKIP
 >>> solution = solve_with_fallback(instance, ["cbs", "ecbs"], node_limit=2000)  # doctest: +SKIP
