@@ -43,3 +43,21 @@ def random_cases(batch=3, num_agents=8, size=10, seed=0):
         starts.append(instance.starts)
         goals.append(instance.goals)
     return np.stack(obstacles), np.stack(starts), np.stack(goals)
+
+
+def assert_valid_plan(instance, solution) -> None:
+    """``solution`` (an expert's :class:`tokf.expert.Solution`) is a valid plan of ``instance``:
+    from the starts to the goals without a conflict, trailing waits trimmed, its costs and
+    lower bound consistent."""
+    from tokf.world import pad_paths
+    from tokf.world.step import joint_move_conflicts
+
+    plan = pad_paths(solution.paths)
+    assert (plan[0] == instance.starts).all() and (plan[-1] == instance.goals).all()
+    for before, after in zip(plan[:-1], plan[1:]):
+        assert joint_move_conflicts(instance.grid.obstacles, before, after) == []
+    for path in solution.paths:  # trailing waits trimmed, as every solver's
+        assert len(path) == 1 or tuple(path[-2]) != tuple(path[-1])
+    costs = [len(path) - 1 for path in solution.paths]
+    assert solution.sum_of_costs == sum(costs) and solution.makespan == max(costs)
+    assert solution.lower_bound == int(instance.lower_bounds().sum()) <= solution.sum_of_costs

@@ -5,29 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support import assert_valid_plan
 
 from tokf.expert import SolverError, SolverTimeout, solve
 from tokf.expert.lacam import solve_lacam
 from tokf.rollout.policy import load_policy
 from tokf.rollout.rollout import rollout
-from tokf.world import GridMap, Instance, pad_paths, sample_instance
-from tokf.world.step import joint_move_conflicts
+from tokf.world import GridMap, Instance, sample_instance
 
 
 def make(rows: str, starts, goals) -> Instance:
     return Instance(GridMap.from_rows(rows), np.array(starts), np.array(goals))
-
-
-def assert_valid(instance: Instance, solution) -> None:
-    plan = pad_paths(solution.paths)
-    assert (plan[0] == instance.starts).all() and (plan[-1] == instance.goals).all()
-    for before, after in zip(plan[:-1], plan[1:]):
-        assert joint_move_conflicts(instance.grid.obstacles, before, after) == []
-    for path in solution.paths:  # trailing waits trimmed, as every solver's
-        assert len(path) == 1 or tuple(path[-2]) != tuple(path[-1])
-    costs = [len(path) - 1 for path in solution.paths]
-    assert solution.sum_of_costs == sum(costs) and solution.makespan == max(costs)
-    assert solution.lower_bound == int(instance.lower_bounds().sum()) <= solution.sum_of_costs
 
 
 def test_solves_what_greedy_pibt_cannot():
@@ -43,7 +31,7 @@ def test_solves_what_greedy_pibt_cannot():
     )
     assert not pibt[0].success
     solution = solve(instance, "lacam")
-    assert_valid(instance, solution)
+    assert_valid_plan(instance, solution)
     assert solution.solver == "lacam" and not solution.optimal
     assert solution.sum_of_costs >= solve(instance, "cbs").sum_of_costs
 
@@ -51,7 +39,7 @@ def test_solves_what_greedy_pibt_cannot():
 def test_corridor_swap_through_side_pocket():
     instance = make(".....\n@@.@@", [(0, 0), (0, 4)], [(0, 4), (0, 0)])
     solution = solve(instance, "lacam")
-    assert_valid(instance, solution)
+    assert_valid_plan(instance, solution)
     assert solution.sum_of_costs >= 11  # CBS's optimum (tests/expert/test_cbs.py)
 
 
@@ -60,7 +48,7 @@ def test_swap_generates_better_configurations_in_corridors():
     # turn instead of being pushed around, and the plan is CBS's optimum; without it, 13.
     instance = make(".....\n@@.@@", [(0, 0), (0, 4)], [(0, 4), (0, 0)])
     plain, swapped = (solve_lacam(instance, swap=swap) for swap in (False, True))
-    assert_valid(instance, swapped)
+    assert_valid_plan(instance, swapped)
     assert swapped.sum_of_costs == 11 < plain.sum_of_costs
 
 
@@ -68,7 +56,7 @@ def test_swap_generates_better_configurations_in_corridors():
 def test_swap_plans_on_mazes_are_valid(num_agents):
     rng = np.random.default_rng(num_agents)
     instance = sample_instance(GridMap.maze(20, 20, 0.3, rng), num_agents, rng)
-    assert_valid(instance, solve_lacam(instance, swap=True, time_limit=None, node_limit=20000))
+    assert_valid_plan(instance, solve_lacam(instance, swap=True, time_limit=None, node_limit=20000))
 
 
 def test_unsolvable_instance_is_an_error():
@@ -92,7 +80,7 @@ def test_random_instances_valid_and_deterministic(num_agents):
     grid = GridMap.random(20, 20, 0.1, rng)
     instance = sample_instance(grid, num_agents, rng)
     solution = solve(instance, "lacam")
-    assert_valid(instance, solution)
+    assert_valid_plan(instance, solution)
     again = solve(instance, "lacam")
     assert [p.tolist() for p in again.paths] == [p.tolist() for p in solution.paths]
     if num_agents == 10:

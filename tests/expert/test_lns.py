@@ -5,22 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support import assert_valid_plan
 
 from tokf.expert import solve
 from tokf.expert.lns import refine
-from tokf.world import GridMap, Instance, pad_paths, sample_instance
-from tokf.world.step import joint_move_conflicts
-
-
-def assert_valid(instance: Instance, solution) -> None:
-    plan = pad_paths(solution.paths)
-    assert (plan[0] == instance.starts).all() and (plan[-1] == instance.goals).all()
-    for before, after in zip(plan[:-1], plan[1:]):
-        assert joint_move_conflicts(instance.grid.obstacles, before, after) == []
-    costs = [len(path) - 1 for path in solution.paths]
-    assert solution.sum_of_costs == sum(costs) and solution.makespan == max(costs)
-    for path in solution.paths:  # trailing waits trimmed, as every solver's
-        assert len(path) == 1 or tuple(path[-2]) != tuple(path[-1])
+from tokf.world import GridMap, Instance, sample_instance
 
 
 def crowded_maze(num_agents: int, seed: int) -> Instance:
@@ -33,7 +22,7 @@ def test_refined_plans_are_valid_and_never_longer(rounds):
     instance = crowded_maze(32, seed=0)
     lacam = solve(instance, "lacam", swap=True, time_limit=None, node_limit=200_000)
     refined = refine(instance, lacam, rounds, seed=1)
-    assert_valid(instance, refined)
+    assert_valid_plan(instance, refined)
     assert instance.lower_bounds().sum() <= refined.sum_of_costs <= lacam.sum_of_costs
     assert refined.stats["refine_from"] == lacam.sum_of_costs
     assert refined.solver == "lacam" and refined.stats["refine_rounds"] <= rounds
@@ -53,7 +42,7 @@ def test_small_instance_stays_at_or_above_the_optimum():
     rng = np.random.default_rng(4)
     instance = sample_instance(GridMap.random(8, 8, 0.15, rng), 8, rng)
     refined = refine(instance, solve(instance, "lacam"), 40, seed=0)
-    assert_valid(instance, refined)
+    assert_valid_plan(instance, refined)
     assert refined.sum_of_costs >= solve(instance, "cbs").sum_of_costs
 
 
