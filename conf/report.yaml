@@ -13,7 +13,7 @@ scale_data: scale              # the many-robots table (sweeps/scale.yaml)
 dense_data: dense              # the dense-crowds table (sweeps/dense.yaml, its test splits)
 experiment_name: cpu           # which training runs (<experiment>-...) Figs 7-8 and Table 1 use
 seeds_csv: docs/data/seeds_per_run.csv        # the seeds study's per-run rows (sweeps/seeds.yaml)
-comm_csv: docs/data/comm_dense_per_run.csv    # communication at density (sweeps/comm_dense.yaml)
+comm_dir: docs/data                           # the communication studies' <study>_per_run.csv (sweeps/comm_*.yaml)
 headline_csv: docs/data/headline.csv          # the headline results: a row per measured number
 headline_suites_csv: docs/data/headline_suites.csv  # what each suite of headline_csv is
 docs_dir: null                 # docs: write <docs_dir>/results.md too (the page the README links)

@@ -25,6 +25,7 @@ TRAINING = [
     "ablation_weighting",
     "seeds",
     "comm_dense",
+    "comm_mazes",
 ]
 EVALUATION = ["fig5_6", "no_learning", "fig9", "table2", "levers", "scale", "dense"]
 SUITES = ["pogema_no_learning"]
@@ -41,7 +42,8 @@ def composed(command: str, name: str) -> dict:
 def test_every_sweep_file_is_listed_here():
     files = {p.stem for p in SWEEPS.glob("*.yaml")} - {"train_base"}
     selection = {"execution_select", "pogema_select"}
-    studies = {"seeds_eval", "comm_dense_eval"}  # each evaluates its own training sweep's runs
+    # Each evaluates its own training sweep's runs.
+    studies = {"seeds_eval", "comm_dense_eval", "comm_mazes_eval"}
     assert files == set(TRAINING) | set(EVALUATION) | set(SUITES) | studies | selection
 
 
@@ -132,6 +134,29 @@ def test_the_communication_study_evaluates_every_run_beside_its_no_learning_row(
     assert set(e_grid["split"].split(",")) == set(dense["grid_params"]["split"].split(","))
     dense_lists = dense["list_params"]
     assert ("no_learning", execution) in set(zip(dense_lists["policy"], dense_lists["execution"]))
+
+
+def test_the_mazes_communication_study_trains_and_evaluates_alike_off_the_test_episodes():
+    train = composed("tokf-train", "comm_mazes")
+    evaluate = composed("tokf-evaluate", "comm_mazes_eval")
+    runs = trained_runs(train, "comm_mazes")
+    assert len(set(runs)) == len(runs) == 15  # 5 families x 3 seeds
+    assert evaluated_runs(evaluate, "comm_mazes") == set(runs)
+    assert train["init_from"] is None and train["online_expert"] is False
+    assert train["world"]["cost_to_go"] is True and train["data_name"] == "maze_crowds_lns"
+    # Validated (the checkpoint chosen) under the execution the evaluation runs.
+    assert Execution.from_dict(train["execution"]) == Execution.from_dict(evaluate["execution"])
+    assert evaluate["execution"]["repair_after"] and not evaluate["execution"]["distance_weight"]
+    assert evaluate["suite"]["name"] == "pogema_mazes" and evaluate["suite"]["simulator"] == "tokf"
+    tested = yaml.safe_load((REPO / "conf" / "suite" / "pogema_mazes.yaml").read_text())["seeds"]
+    assert not set(evaluate["suite"]["seeds"]) & set(tested)
+    folder = "outputs/eval/comm_mazes/pogema_mazes_1-4/"
+    assert evaluate["out_dir"] == folder + "${run}-${hydra:runtime.choices.execution}"
+    # Its no-learning row (the header's second command) lands beside the runs, under the same
+    # execution.
+    header = (SWEEPS / "comm_mazes_eval.yaml").read_text()
+    preset_name = evaluate["hydra"]["runtime"]["choices"]["execution"]
+    assert f"policy=no_learning out_dir={folder}no_learning-{preset_name}" in header
 
 
 @pytest.mark.parametrize("name", TRAINING)

@@ -293,7 +293,7 @@ def report(cfg: DictConfig) -> None:
         scale_data=cfg.scale_data,
         dense_data=cfg.dense_data,
         seeds_csv=cfg.seeds_csv,
-        comm_csv=cfg.comm_csv,
+        comm_dir=cfg.comm_dir,
         headline_csv=cfg.headline_csv,
         headline_suites_csv=cfg.headline_suites_csv,
         docs_dir=cfg.docs_dir,

@@ -25,14 +25,22 @@ def label(name: str) -> str:
     return Execution.from_dict(preset(name)).label()
 
 
-def write_eval(root: Path, folder: str, flowtimes: list[float | None], execution: str = DENSE):
-    """An evaluation of ``len(flowtimes)`` cases of 150 robots (None: a failed case)."""
-    path = root / SPLIT / folder
+def write_eval(
+    root: Path,
+    folder: str,
+    flowtimes: list[float | None],
+    execution: str = DENSE,
+    split: str = SPLIT,
+    num_agents: int | list[int] = 150,
+):
+    """An evaluation of ``len(flowtimes)`` cases of ``num_agents`` robots (one number for all,
+    or one per case, as a suite's run of several team sizes; None: a failed case)."""
+    path = root / split / folder
     path.mkdir(parents=True)
     pd.DataFrame(
         {
             "case_id": [f"case-{i}" for i in range(len(flowtimes))],
-            "num_agents": 150,
+            "num_agents": num_agents,
             "success": [f is not None for f in flowtimes],
             "flowtime": [f if f is not None else 999.0 for f in flowtimes],
             "flowtime_opt": BOUND,
@@ -48,7 +56,7 @@ def write_eval(root: Path, folder: str, flowtimes: list[float | None], execution
     ).to_csv(path / "results.csv", index=False)
     summary = {
         "policy": folder.rsplit("-", 1)[0],  # <policy>-<execution>
-        "instances": f"outputs/data/dense/{SPLIT}",
+        "instances": f"outputs/data/dense/{split}",
         "execution": Execution.from_dict(preset(execution)).to_dict(),
         "cases": len(flowtimes),
         "success_rate": sum(f is not None for f in flowtimes) / len(flowtimes),
@@ -187,3 +195,39 @@ def test_several_executions_are_named_where_each_is_judged():
     }
     assert set(communication.table(both).columns) == {"150 robots, dense", "150 robots, until goal"}
     assert list(communication.table(one).columns) == ["150 robots"]
+
+
+REPAIR = "pibt_give_way_make_way_until_goal_repair"
+MAZES = "pogema_mazes_1-4"
+
+
+def test_a_suite_run_of_several_team_sizes_is_a_row_per_team_size_beside_its_no_learning_row(
+    tmp_path,
+):
+    eval_dir = tmp_path / "eval"
+    root = eval_dir / "comm_mazes"
+    teams = [48, 48, 64, 64]
+    for seed, flowtimes in enumerate([[90.0, 100.0, 150.0, None], [95.0, 100.0, 160.0, 180.0]]):
+        folder = f"comm_mazes-tokf_sage-k3-seed{seed}-{REPAIR}"
+        write_eval(root, folder, flowtimes, REPAIR, MAZES, teams)
+        folder = f"comm_mazes-none-k1-seed{seed}-{REPAIR}"
+        write_eval(root, folder, [100.0, 100.0, 200.0, 200.0], REPAIR, MAZES, teams)
+    write_eval(root, f"no_learning-{REPAIR}", [100.0, 100.0, 200.0, None], REPAIR, MAZES, teams)
+    evaluations = load_evaluations(eval_dir, "comm_mazes")
+    runs = communication.per_run(evaluations, evaluations).set_index(["family", "seed", "robots"])
+    assert len(runs) == 8  # 2 families x 2 seeds x 2 team sizes; no_learning is not a run
+    first = runs.loc[("TOKF-GraphSAGE", 0, 64)]
+    assert first["cases"] == 2 and first["success_rate"] == 0.5
+    assert first["flowtime_vs_no_learning"] == pytest.approx(150 / 200 - 1)
+    assert runs.loc[("TOKF-GraphSAGE", 1, 48), "flowtime_vs_no_learning"] == pytest.approx(
+        (95 / 100 - 1) / 2
+    )
+    out_dir = tmp_path / "report"
+    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out_dir).read_text()
+    section = text.split("## Communication in crowded mazes")[1].split("\n## ")[0]
+    assert "| 48 robots | 64 robots |" in section.replace("  ", " ")
+    assert f"- 64 robots (`{MAZES}`): TOKF-GraphSAGE vs CNN-only: shorter paths" in section
+    assert len(pd.read_csv(out_dir / "comm_mazes_per_run.csv")) == 8
+    # Its runs are the study's, not rows of the learning table.
+    learning = out_dir / "learning_vs_no_learning.csv"
+    assert not learning.exists() or "comm_mazes-" not in learning.read_text()

@@ -123,7 +123,7 @@ def test_committed_results_page_is_generated_from_the_committed_data(tmp_path, m
         tmp_path / "zoo",
         tmp_path / "report",
         seeds_csv="docs/data/seeds_per_run.csv",
-        comm_csv="docs/data/comm_dense_per_run.csv",
+        comm_dir="docs/data",
         headline_csv="docs/data/headline.csv",
         headline_suites_csv="docs/data/headline_suites.csv",
     )

@@ -1,6 +1,6 @@
-"""Communication at density (issue 19 §3, ``sweeps/comm_dense.yaml``): the GNN families (and
-attention, GATv2) against CNN-only, trained alike with several seeds and deployed under one
-execution, on crowded cases.
+"""Communication at density (issue 19 §3, ``sweeps/comm_dense.yaml`` in open crowds,
+``sweeps/comm_mazes.yaml`` in crowded mazes): the GNN families (and attention, GATv2) against
+CNN-only, trained alike with several seeds and deployed under one execution, on crowded cases.
 
 Each run is measured on its own (success rate, flowtime over the lower bound on the cases it
 solved) and against the same execution without learning on the same cases (the per-case
@@ -21,9 +21,9 @@ from tokf.report.learning import BEYOND, NO_LEARNING
 from tokf.report.results import seed_mean_difference
 from tokf.report.tables import rows_not_in
 
-# <study>-<graph>-k<K>-seed<S>-<execution preset>: sweeps/comm_dense_eval.yaml's folders.
+# <study>-<graph>-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
 RUN = re.compile(
-    r"(?P<study>comm_dense)-(?P<graph>none|gso|sage|tokf_sage|gat)-k(?P<hops>\d+)"
+    r"(?P<study>comm_dense|comm_mazes)-(?P<graph>none|gso|sage|tokf_sage|gat)-k(?P<hops>\d+)"
     r"-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
 )
 FAMILIES = {
@@ -69,14 +69,15 @@ def _no_learning(counterparts: pd.DataFrame, split: str, execution: str) -> pd.D
 
 
 def per_run(runs: pd.DataFrame, counterparts: pd.DataFrame) -> pd.DataFrame:
-    """A row per run and split (:data:`PER_RUN_COLUMNS`) of ``runs`` (results.load_evaluations
-    of the study's folder); ``counterparts``: evaluations holding the no-learning rows of the
-    same splits and execution (NaN change where none is found)."""
+    """A row per run, split and number of robots (:data:`PER_RUN_COLUMNS`) of ``runs``
+    (results.load_evaluations of the study's folder; a suite's run holds several team sizes);
+    ``counterparts``: evaluations holding the no-learning rows of the same splits and execution
+    (NaN change where none is found)."""
     parsed = runs["method"].str.extract(RUN)
     runs = runs.assign(**parsed).dropna(subset=["graph"])
     rows = []
-    keys = ["split", "graph", "hops", "seed", "execution"]
-    for (split, graph, hops, seed, execution), cases in runs.groupby(keys):
+    keys = ["split", "num_agents", "graph", "hops", "seed", "execution"]
+    for (split, robots, graph, hops, seed, execution), cases in runs.groupby(keys):
         cases = cases.set_index("case_id")
         over_bound = _over_bound(cases)
         change = math.nan
@@ -89,7 +90,7 @@ def per_run(runs: pd.DataFrame, counterparts: pd.DataFrame) -> pd.DataFrame:
         rows.append(
             {
                 "split": split,
-                "robots": int(cases["num_agents"].iloc[0]),
+                "robots": int(robots),
                 "family": FAMILIES[graph],
                 "hops": int(hops),
                 "seed": int(seed),
@@ -108,7 +109,7 @@ def joined(measured: pd.DataFrame, committed: pd.DataFrame | None) -> pd.DataFra
     than a session is carried on in committed per-run rows)."""
     if committed is None or committed.empty:
         return measured
-    key = ["split", "family", "hops", "seed", "execution"]
+    key = ["split", "robots", "family", "hops", "seed", "execution"]
     kept = rows_not_in(committed[PER_RUN_COLUMNS], measured, key)
     return pd.concat([measured, kept], ignore_index=True)
 

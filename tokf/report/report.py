@@ -58,14 +58,17 @@ class Inputs:
     li_data: str = "li_agents"
     scale_data: str = "scale"
     dense_data: str = "dense"
-    comm_data: str = "comm_dense"  # sweeps/comm_dense_eval.yaml's folder
     levers_data: str = "levers"
     experiment: str = "cpu"
     seeds_csv: Path | None = None
-    comm_csv: Path | None = None
+    comm_dir: Path | None = None  # the communication studies' committed <study>_per_run.csv
     headline_csv: Path | None = None
     headline_suites_csv: Path | None = None
     _evaluations: dict[str, pd.DataFrame] = field(default_factory=dict, repr=False)
+
+    def committed_runs(self, study: CommunicationStudy) -> Path | None:
+        """Where ``study``'s committed per-run rows are (None without ``comm_dir``)."""
+        return None if self.comm_dir is None else self.comm_dir / f"{study.name}_per_run.csv"
 
     def evaluations(self, eval_data: str) -> pd.DataFrame:
         """:func:`results.load_evaluations` of ``eval_data``, read once."""
@@ -129,9 +132,13 @@ def results_page(inputs: Inputs) -> str | None:
     if inputs.headline_csv is None or not Path(inputs.headline_csv).is_file():
         return None
     seeds = seeds_section_of(pd.DataFrame(), [], inputs.seeds_csv)
-    studies = communication_section_of(pd.DataFrame(), [], inputs.comm_csv)
-    committed = [inputs.headline_csv]
-    committed += [inputs.seeds_csv] * bool(seeds) + [inputs.comm_csv] * bool(studies)
+    studies = [
+        (communication_section_of(study, pd.DataFrame(), [], inputs.committed_runs(study)), study)
+        for study in COMMUNICATION_STUDIES
+    ]
+    studies = [(section, study) for section, study in studies if section is not None]
+    committed = [inputs.headline_csv] + [inputs.seeds_csv] * bool(seeds)
+    committed += [inputs.committed_runs(study) for _, study in studies]
     names = [f"`{path}`" for path in committed]
     data = names[-1] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
     return (
@@ -141,7 +148,7 @@ def results_page(inputs: Inputs) -> str | None:
         "says the command that measures it.\n\n"
         + headline_markdown(inputs.headline_csv, inputs.headline_suites_csv, level=2)
         + ("\n" + seeds.text if seeds else "")
-        + ("\n" + studies.text if studies else "")
+        + "".join("\n" + section.text for section, _ in studies)
     )
 
 
@@ -265,11 +272,12 @@ def learning_section(inputs: Inputs) -> Section | None:
     """Each learned planner against the same execution without learning (PIBT's distances as
     the ranking) and against its network alone, per set of cases and number of robots, on
     every evaluation under ``eval_dir`` (:mod:`tokf.report.learning`)."""
-    # The communication study's seeded runs have their own section (seed means, not runs).
+    # The communication studies' seeded runs have their own sections (seed means, not runs).
+    studies = {study.name for study in COMMUNICATION_STUDIES}
     evaluations = [
         e
         for e in learning.load_evaluations(inputs.eval_dir)
-        if e.folder.relative_to(inputs.eval_dir).parts[0] != inputs.comm_data
+        if e.folder.relative_to(inputs.eval_dir).parts[0] not in studies
     ]
     table, notes = learning.comparison(evaluations)
     if table.empty:
@@ -724,10 +732,46 @@ def dense_section(inputs: Inputs) -> Section | None:
     )
 
 
+@dataclass(frozen=True)
+class CommunicationStudy:
+    """One communication study (issue 19 §3): ``sweeps/<name>.yaml`` trains the runs
+    ``<name>-<graph>-k<K>-seed<S>``, ``sweeps/<name>_eval.yaml`` evaluates them into
+    ``<eval_dir>/<name>``; their no-learning rows are in ``<eval_dir>/<counterparts>``."""
+
+    name: str
+    heading: str
+    setting: str  # what the families share and where they are measured, in words
+    counterparts: str
+
+
+COMMUNICATION_STUDIES = [
+    CommunicationStudy(
+        "comm_dense",
+        "Communication at density",
+        "with the same observation (the cost-to-go channel), data (`data=dense_train`, RHCR's "
+        "plans), training (from scratch, supervised) and execution, on `data=dense`'s test "
+        "splits",
+        counterparts="dense",  # sweeps/dense.yaml's no_learning rows
+    ),
+    CommunicationStudy(
+        "comm_mazes",
+        "Communication in crowded mazes",
+        "with the same observation (the cost-to-go channel), data (`data=maze_crowds_lns`: "
+        "LaCAM's plans refined by LNS, 32 and 48 robots in tokf's 20x20 mazes), training (from "
+        "scratch, supervised) and execution, on POGEMA's mazes with start/goal seeds other "
+        "than the test episodes' (tokf's world, every team size a column)",
+        counterparts="comm_mazes",  # its no_learning row lies beside the runs
+    ),
+]
+
+
 def communication_section_of(
-    measured: pd.DataFrame, sources: list[str], committed: Path | None
+    study: CommunicationStudy,
+    measured: pd.DataFrame,
+    sources: list[str],
+    committed: Path | None,
 ) -> Section | None:
-    """The communication study's section from per-run rows measured here
+    """A communication study's section from per-run rows measured here
     (:func:`communication.per_run`) and the committed table (``committed``): a row measured
     here replaces its committed row."""
     sources = list(sources)
@@ -744,12 +788,10 @@ def communication_section_of(
     executions = sorted(summary["execution"].unique())
     under = f" under `{executions[0]}`" if len(executions) == 1 else ""
     return Section(
-        "## Communication at density\n\n"
-        "`tokf-train --config-dir sweeps --config-name comm_dense`, then `comm_dense_eval`: "
-        "TOKF-GraphSAGE, GraphSAGE, GNN-GSO and GATv2 (attention; K = 3) against CNN-only, "
-        "with the same observation (the cost-to-go channel), data (`data=dense_train`, RHCR's "
-        "plans), training (from scratch, supervised) and execution, on `data=dense`'s test "
-        f"splits{under}. "
+        f"## {study.heading}\n\n"
+        f"`tokf-train --config-dir sweeps --config-name {study.name}`, then "
+        f"`{study.name}_eval`: TOKF-GraphSAGE, GraphSAGE, GNN-GSO and GATv2 (attention; K = 3) "
+        f"against CNN-only, {study.setting}{under}. "
         "Per cell: success rate / flowtime over the lower bound / flowtime against the same "
         "execution without learning (per case, on the cases both solved), mean ± standard "
         "deviation over seeds (number of seeds). A difference counts only beyond twice its "
@@ -759,22 +801,33 @@ def communication_section_of(
         + "\n".join(communication.verdict_lines(summary))
         + "\n",
         files={
-            **table_files(per_run.set_index("family"), "comm_dense_per_run"),
-            **table_files(table, "comm_dense", "s"),
+            **table_files(per_run.set_index("family"), f"{study.name}_per_run"),
+            **table_files(table, study.name, "s"),
         },
     )
 
 
-def communication_section(inputs: Inputs) -> Section | None:
-    """Communication at density (``sweeps/comm_dense.yaml``, issue 19 §3): each GNN family
-    against CNN-only over training seeds, and each against the same execution without learning
-    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows."""
-    runs = inputs.evaluations(inputs.comm_data)
+def study_section(inputs: Inputs, study: CommunicationStudy) -> Section | None:
+    """``study``'s section: each GNN family against CNN-only over training seeds, and each
+    against the same execution without learning (:mod:`tokf.report.communication`); the runs
+    evaluated here join the committed rows (``inputs.committed_runs``)."""
+    committed = inputs.committed_runs(study)
+    runs = inputs.evaluations(study.name)
     if runs.empty:
-        return communication_section_of(pd.DataFrame(), [], inputs.comm_csv)
-    measured = communication.per_run(runs, inputs.evaluations(inputs.dense_data))
-    sources = [f"evaluations under `{inputs.eval_dir / inputs.comm_data}`"]
-    return communication_section_of(measured, sources, inputs.comm_csv)
+        return communication_section_of(study, pd.DataFrame(), [], committed)
+    measured = communication.per_run(runs, inputs.evaluations(study.counterparts))
+    sources = [f"evaluations under `{inputs.eval_dir / study.name}`"]
+    return communication_section_of(study, measured, sources, committed)
+
+
+def communication_section(inputs: Inputs) -> Section | None:
+    """Communication at density, in open crowds (``sweeps/comm_dense.yaml``)."""
+    return study_section(inputs, COMMUNICATION_STUDIES[0])
+
+
+def communication_mazes_section(inputs: Inputs) -> Section | None:
+    """Communication in crowded mazes (``sweeps/comm_mazes.yaml``)."""
+    return study_section(inputs, COMMUNICATION_STUDIES[1])
 
 
 SUITE_METHOD = re.compile(r"(?P<name>\S+) \((?P<execution>.+)\)")  # "pibt (argmax, pibt)"
@@ -997,6 +1050,7 @@ SECTIONS: list[tuple[Callable[[Inputs], Section | None], str | None]] = [
     ),
     (seeds_section, "seeds: no evaluation under {inputs.eval_dir}/seeds (sweeps/seeds)"),
     (communication_section, None),  # the seeds study's question, at density
+    (communication_mazes_section, None),
     (levers_section, None),
     (selection_section, None),
     (scale_section, None),
@@ -1030,7 +1084,7 @@ def build_report(
     scale_data: str = "scale",
     dense_data: str = "dense",
     seeds_csv: str | Path | None = None,
-    comm_csv: str | Path | None = None,
+    comm_dir: str | Path | None = None,
     headline_csv: str | Path | None = None,
     headline_suites_csv: str | Path | None = None,
     docs_dir: str | Path | None = None,
@@ -1038,11 +1092,11 @@ def build_report(
 ) -> Path:
     """Write every figure and table that the finished runs allow, and the report's README.
 
-    ``seeds_csv``, ``comm_csv``: the seeds and communication studies' committed per-run
-    tables; ``headline_csv`` (and ``headline_suites_csv``, what each suite is): the committed
-    headline results, written as ``results.md`` beside the README and, with ``docs_dir``, as
-    ``<docs_dir>/results.md``; then ``readme``'s generated block gets the summary table
-    (:func:`summary_markdown`).
+    ``seeds_csv``: the seeds study's committed per-run table; ``comm_dir``: the folder of the
+    communication studies' (``<study>_per_run.csv``); ``headline_csv`` (and
+    ``headline_suites_csv``, what each suite is): the committed headline results, written as
+    ``results.md`` beside the README and, with ``docs_dir``, as ``<docs_dir>/results.md``;
+    then ``readme``'s generated block gets the summary table (:func:`summary_markdown`).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -1058,7 +1112,7 @@ def build_report(
         dense_data=dense_data,
         experiment=experiment,
         seeds_csv=None if seeds_csv is None else Path(seeds_csv),
-        comm_csv=None if comm_csv is None else Path(comm_csv),
+        comm_dir=None if comm_dir is None else Path(comm_dir),
         headline_csv=None if headline_csv is None else Path(headline_csv),
         headline_suites_csv=None if headline_suites_csv is None else Path(headline_suites_csv),
     )
