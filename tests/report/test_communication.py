@@ -152,18 +152,20 @@ def test_one_seed_is_not_judged():
 
 def test_committed_rows_fill_in_the_runs_not_measured_here():
     measured = pd.DataFrame(
-        [[SPLIT, 150, "CNN-only", 1, 0, "dense", 10, 1.0, 1.40, -0.05]],
+        [[SPLIT, 150, "CNN-only", 1, 0, "dense", 10, 1.0, 1.40, -0.05, 0.0]],
         columns=communication.PER_RUN_COLUMNS,
     )
-    committed = pd.DataFrame(
+    committed = pd.DataFrame(  # committed before the success change was a column
         [
             [SPLIT, 150, "CNN-only", 1, 0, "dense", 10, 1.0, 9.99, 9.99],  # measured again here
             [SPLIT, 150, "CNN-only", 1, 1, "dense", 10, 1.0, 1.42, -0.04],
         ],
-        columns=communication.PER_RUN_COLUMNS,
+        columns=communication.PER_RUN_COLUMNS[:-1],
     )
     runs = communication.joined(measured, committed)
     assert sorted(runs["flowtime_over_lower_bound"]) == [1.40, 1.42]
+    assert list(runs.columns) == communication.PER_RUN_COLUMNS
+    assert runs["success_vs_no_learning"].isna().tolist() == [False, True]
 
 
 def test_the_report_has_the_section_and_keeps_the_runs_out_of_the_learning_table(tmp_path):
@@ -219,6 +221,9 @@ def test_a_suite_run_of_several_team_sizes_is_a_row_per_team_size_beside_its_no_
     first = runs.loc[("TOKF-GraphSAGE", 0, 64)]
     assert first["cases"] == 2 and first["success_rate"] == 0.5
     assert first["flowtime_vs_no_learning"] == pytest.approx(150 / 200 - 1)
+    # Paired per case over the cases both ran: both fail the second 64-robot case.
+    assert first["success_vs_no_learning"] == 0.0
+    assert runs.loc[("TOKF-GraphSAGE", 1, 64), "success_vs_no_learning"] == 0.5
     assert runs.loc[("TOKF-GraphSAGE", 1, 48), "flowtime_vs_no_learning"] == pytest.approx(
         (95 / 100 - 1) / 2
     )
@@ -231,3 +236,17 @@ def test_a_suite_run_of_several_team_sizes_is_a_row_per_team_size_beside_its_no_
     # Its runs are the study's, not rows of the learning table.
     learning = out_dir / "learning_vs_no_learning.csv"
     assert not learning.exists() or "comm_mazes-" not in learning.read_text()
+
+
+def test_success_against_no_learning_is_judged_where_it_differs():
+    summary = summary_of({"TOKF-GraphSAGE": [1.30, 1.31, 1.32], "CNN-only": [1.40, 1.41, 1.42]})
+    lines = communication.verdict_lines(summary)
+    assert not any("success" in line for line in lines)  # not measured: unsaid
+    family = summary["family"] == "TOKF-GraphSAGE"
+    summary["success_vs_no_learning_mean"] = [-0.030 if f else 0.0 for f in family]
+    summary["success_vs_no_learning_std"] = 0.005
+    lines = communication.verdict_lines(summary)
+    (tokf,) = [line for line in lines if "TOKF-GraphSAGE vs no learning" in line]
+    assert tokf.endswith("; success lower (-0.030 ± 0.003)")
+    (cnn,) = [line for line in lines if "CNN-only vs no learning" in line]
+    assert "success" not in cnn  # equal: unsaid

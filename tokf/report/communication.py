@@ -45,6 +45,7 @@ PER_RUN_COLUMNS = [
     "success_rate",
     "flowtime_over_lower_bound",
     "flowtime_vs_no_learning",
+    "success_vs_no_learning",
 ]
 
 
@@ -72,7 +73,8 @@ def per_run(runs: pd.DataFrame, counterparts: pd.DataFrame) -> pd.DataFrame:
     """A row per run, split and number of robots (:data:`PER_RUN_COLUMNS`) of ``runs``
     (results.load_evaluations of the study's folder; a suite's run holds several team sizes);
     ``counterparts``: evaluations holding the no-learning rows of the same splits and execution
-    (NaN change where none is found)."""
+    (NaN changes where none is found): the flowtime's per case on the cases both solved, the
+    success's per case on the cases both ran."""
     parsed = runs["method"].str.extract(RUN)
     runs = runs.assign(**parsed).dropna(subset=["graph"])
     rows = []
@@ -80,13 +82,17 @@ def per_run(runs: pd.DataFrame, counterparts: pd.DataFrame) -> pd.DataFrame:
     for (split, robots, graph, hops, seed, execution), cases in runs.groupby(keys):
         cases = cases.set_index("case_id")
         over_bound = _over_bound(cases)
-        change = math.nan
+        change = success_change = math.nan
         baseline = _no_learning(counterparts, split, execution)
         if baseline is not None:
             both = over_bound.index.intersection(baseline.index[baseline["success"]])
             if len(both):
                 ratios = cases.loc[both, "flowtime"] / baseline.loc[both, "flowtime"] - 1
                 change = float(ratios.mean())
+            ran = cases.index.intersection(baseline.index)
+            if len(ran):
+                success = cases.loc[ran, "success"].astype(float)
+                success_change = float((success - baseline.loc[ran, "success"]).mean())
         rows.append(
             {
                 "split": split,
@@ -99,6 +105,7 @@ def per_run(runs: pd.DataFrame, counterparts: pd.DataFrame) -> pd.DataFrame:
                 "success_rate": float(cases["success"].mean()),
                 "flowtime_over_lower_bound": float(over_bound.mean()) if len(over_bound) else None,
                 "flowtime_vs_no_learning": change,
+                "success_vs_no_learning": success_change,
             }
         )
     return pd.DataFrame(rows, columns=PER_RUN_COLUMNS)
@@ -110,14 +117,20 @@ def joined(measured: pd.DataFrame, committed: pd.DataFrame | None) -> pd.DataFra
     if committed is None or committed.empty:
         return measured
     key = ["split", "robots", "family", "hops", "seed", "execution"]
-    kept = rows_not_in(committed[PER_RUN_COLUMNS], measured, key)
+    # Rows committed before a column was added have it empty.
+    kept = rows_not_in(committed.reindex(columns=PER_RUN_COLUMNS), measured, key)
     return pd.concat([measured, kept], ignore_index=True)
 
 
 def over_seeds(runs: pd.DataFrame) -> pd.DataFrame:
     """Per split, family and execution: :func:`results.over_seeds` of the success rate, the
-    flowtime over the lower bound and the flowtime change against no learning."""
-    measures = ["success_rate", "flowtime_over_lower_bound", "flowtime_vs_no_learning"]
+    flowtime over the lower bound and the flowtime's and success's changes against no learning."""
+    measures = [
+        "success_rate",
+        "flowtime_over_lower_bound",
+        "flowtime_vs_no_learning",
+        "success_vs_no_learning",
+    ]
     return results.over_seeds(runs, ["split", "robots", "family", "execution"], measures)
 
 
@@ -159,10 +172,15 @@ def verdict_lines(summary: pd.DataFrame) -> list[str]:
                 continue
             error = spread / math.sqrt(row["seeds"])
             judged = _judged(mean, error, "shorter paths", "longer paths")
-            lines.append(
-                f"- {where}: {family} vs no learning: {judged} "
-                f"({100 * mean:+.1f} ± {100 * error:.1f} % flowtime)"
-            )
+            text = f"{judged} ({100 * mean:+.1f} ± {100 * error:.1f} % flowtime)"
+            success = row.get("success_vs_no_learning_mean", math.nan)
+            if pd.notna(success) and success != 0:
+                success_error = row["success_vs_no_learning_std"] / math.sqrt(row["seeds"])
+                text += (
+                    f"; success {_judged(success, success_error, 'lower', 'higher')} "
+                    f"({success:+.3f} ± {success_error:.3f})"
+                )
+            lines.append(f"- {where}: {family} vs no learning: {text}")
     return lines
 
 
