@@ -23,7 +23,7 @@ from tokf.report.tables import rows_not_in
 
 # <study>-<graph>-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
 RUN = re.compile(
-    r"(?P<study>comm_dense|comm_mazes)-(?P<graph>none|gso|sage|tokf_sage|gat)-k(?P<hops>\d+)"
+    r"(?P<study>comm_[a-z]+)-(?P<graph>none|gso|sage|tokf_sage|gat)-k(?P<hops>\d+)"
     r"-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
 )
 FAMILIES = {

@@ -736,33 +736,28 @@ def dense_section(inputs: Inputs) -> Section | None:
 class CommunicationStudy:
     """One communication study (issue 19 §3): ``sweeps/<name>.yaml`` trains the runs
     ``<name>-<graph>-k<K>-seed<S>``, ``sweeps/<name>_eval.yaml`` evaluates them into
-    ``<eval_dir>/<name>``; their no-learning rows are in ``<eval_dir>/<counterparts>``."""
+    ``<eval_dir>/<name>``."""
 
     name: str
     heading: str
     setting: str  # what the families share and where they are measured, in words
-    counterparts: str
 
 
-COMMUNICATION_STUDIES = [
-    CommunicationStudy(
-        "comm_dense",
-        "Communication at density",
-        "with the same observation (the cost-to-go channel), data (`data=dense_train`, RHCR's "
-        "plans), training (from scratch, supervised) and execution, on `data=dense`'s test "
-        "splits",
-        counterparts="dense",  # sweeps/dense.yaml's no_learning rows
-    ),
-    CommunicationStudy(
-        "comm_mazes",
-        "Communication in crowded mazes",
-        "with the same observation (the cost-to-go channel), data (`data=maze_crowds_lns`: "
-        "LaCAM's plans refined by LNS, 32 and 48 robots in tokf's 20x20 mazes), training (from "
-        "scratch, supervised) and execution, on POGEMA's mazes with start/goal seeds other "
-        "than the test episodes' (tokf's world, every team size a column)",
-        counterparts="comm_mazes",  # its no_learning row lies beside the runs
-    ),
-]
+DENSE_STUDY = CommunicationStudy(
+    "comm_dense",
+    "Communication at density",
+    "with the same observation (the cost-to-go channel), data (`data=dense_train`, RHCR's "
+    "plans), training (from scratch, supervised) and execution, on `data=dense`'s test splits",
+)
+MAZES_STUDY = CommunicationStudy(
+    "comm_mazes",
+    "Communication in crowded mazes",
+    "with the same observation (the cost-to-go channel), data (`data=maze_crowds_lns`: "
+    "LaCAM's plans refined by LNS, 32 and 48 robots in tokf's 20x20 mazes), training (from "
+    "scratch, supervised) and execution, on POGEMA's mazes with start/goal seeds other "
+    "than the test episodes' (tokf's world, every team size a column)",
+)
+COMMUNICATION_STUDIES = [DENSE_STUDY, MAZES_STUDY]
 
 
 def communication_section_of(
@@ -807,27 +802,30 @@ def communication_section_of(
     )
 
 
-def study_section(inputs: Inputs, study: CommunicationStudy) -> Section | None:
+def study_section(inputs: Inputs, study: CommunicationStudy, counterparts: str) -> Section | None:
     """``study``'s section: each GNN family against CNN-only over training seeds, and each
-    against the same execution without learning (:mod:`tokf.report.communication`); the runs
-    evaluated here join the committed rows (``inputs.committed_runs``)."""
+    against the same execution without learning, its rows in ``<eval_dir>/<counterparts>``
+    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows
+    (``inputs.committed_runs``)."""
     committed = inputs.committed_runs(study)
     runs = inputs.evaluations(study.name)
     if runs.empty:
         return communication_section_of(study, pd.DataFrame(), [], committed)
-    measured = communication.per_run(runs, inputs.evaluations(study.counterparts))
+    measured = communication.per_run(runs, inputs.evaluations(counterparts))
     sources = [f"evaluations under `{inputs.eval_dir / study.name}`"]
     return communication_section_of(study, measured, sources, committed)
 
 
 def communication_section(inputs: Inputs) -> Section | None:
-    """Communication at density, in open crowds (``sweeps/comm_dense.yaml``)."""
-    return study_section(inputs, COMMUNICATION_STUDIES[0])
+    """Communication at density, in open crowds (``sweeps/comm_dense.yaml``), beside
+    sweeps/dense.yaml's no-learning rows."""
+    return study_section(inputs, DENSE_STUDY, inputs.dense_data)
 
 
 def communication_mazes_section(inputs: Inputs) -> Section | None:
-    """Communication in crowded mazes (``sweeps/comm_mazes.yaml``)."""
-    return study_section(inputs, COMMUNICATION_STUDIES[1])
+    """Communication in crowded mazes (``sweeps/comm_mazes.yaml``), its no-learning row beside
+    the runs."""
+    return study_section(inputs, MAZES_STUDY, MAZES_STUDY.name)
 
 
 SUITE_METHOD = re.compile(r"(?P<name>\S+) \((?P<execution>.+)\)")  # "pibt (argmax, pibt)"
