@@ -9,6 +9,11 @@
 #   tokf-train --config-dir sweeps --config-name comm_dense        # resumable: rerun it
 #   tokf-evaluate --config-dir sweeps --config-name comm_dense_eval
 #   tokf-report                      # -> "Communication at density", verdicts against CNN-only
+# TOKF with a second communication round, the neighbours' tentative moves and where they stand
+# (model.intent_round=true: tokf.models.intent), its runs named <graph>_intent:
+#   tokf-train --config-dir sweeps --config-name comm_dense model.intent_round=true \
+#     'run_name=comm_dense-${model.graph}_intent-k${model.hops}-seed${seed}' \
+#     'hydra.sweeper.list_params={model:[tokf_sage,tokf_sage,tokf_sage],model.hops:[3,3,3],seed:[0,1,2]}'
 # Runs: outputs/runs/comm_dense-<graph>-k<K>-seed<S>/ (~9 min each on one core, two at a time).
 # Some of it, by replacing the list (as sweeps/seeds.yaml), e.g. attention alone:
 #   tokf-train ... 'hydra.sweeper.list_params={model:[gat,gat,gat],model.hops:[3,3,3],seed:[0,1,2]}'

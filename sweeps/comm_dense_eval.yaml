@@ -4,6 +4,9 @@
 #   tokf-evaluate --config-dir sweeps --config-name comm_dense_eval
 #   tokf-evaluate --config-dir sweeps --config-name dense    # (its no_learning rows, at least)
 #   tokf-report                      # -> "Communication at density"
+# The runs with the intent round (comm_dense.yaml's header, model.intent_round=true):
+#   tokf-evaluate --config-dir sweeps --config-name comm_dense_eval \
+#     'hydra.sweeper.list_params={graph:[tokf_sage_intent],hops:[3]}'
 # Each job writes outputs/eval/comm_dense/<split>/<run>-<execution>/.
 defaults:
   - evaluate

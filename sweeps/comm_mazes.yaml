@@ -10,6 +10,11 @@
 #   tokf-train --config-dir sweeps --config-name comm_mazes        # resumable: rerun it
 #   tokf-evaluate --config-dir sweeps --config-name comm_mazes_eval
 #   tokf-report                      # -> "Communication in crowded mazes"
+# The same families with a second communication round, the neighbours' tentative moves and where
+# they stand (model.intent_round=true: tokf.models.intent), their runs named <graph>_intent:
+#   tokf-train --config-dir sweeps --config-name comm_mazes model.intent_round=true \
+#     'run_name=comm_mazes-${model.graph}_intent-k${model.hops}-seed${seed}' \
+#     'hydra.sweeper.list_params={model:[tokf_sage,cnn_only,tokf_sage,cnn_only,tokf_sage,cnn_only],model.hops:[3,1,3,1,3,1],seed:[0,0,1,1,2,2]}'
 # Runs: outputs/runs/comm_mazes-<graph>-k<K>-seed<S>/ (~5 min each on one core, two at a time).
 defaults:
   - train_base

@@ -7,6 +7,9 @@
 #   tokf-evaluate --config-dir sweeps --config-name comm_mazes_eval hydra.mode=RUN \
 #       policy=no_learning out_dir=outputs/eval/comm_mazes/pogema_mazes_1-4/no_learning-pibt_give_way_make_way_until_goal_repair
 #   tokf-report                      # -> "Communication in crowded mazes"
+# The runs with the intent round (comm_mazes.yaml's header, model.intent_round=true):
+#   tokf-evaluate --config-dir sweeps --config-name comm_mazes_eval \
+#     'hydra.sweeper.list_params={graph:[tokf_sage_intent,none_intent],hops:[3,1]}'
 # Each job writes outputs/eval/comm_mazes/pogema_mazes_1-4/<run>-<execution>/ (~4 min on one core).
 defaults:
   - evaluate

@@ -297,3 +297,44 @@ def test_no_sweep_is_shadowed_by_a_command_config():
     assert not {p.stem for p in SWEEPS.glob("*.yaml")} & {
         p.stem for p in (REPO / "conf").glob("*.yaml")
     }
+
+
+@pytest.mark.parametrize("study", ["comm_dense", "comm_mazes"])
+def test_the_intent_round_of_a_communication_study_is_its_header_s_commands(study):
+    # The same families with model.intent_round=true, runs named <graph>_intent, which the
+    # evaluation's header line reads and the report tells apart (tokf.report.communication).
+    import re
+
+    from tokf.report import communication
+
+    header = (SWEEPS / f"{study}.yaml").read_text()
+    command = header.split(f"--config-name {study} model.intent_round=true", 1)[1]
+    line = " ".join(part.strip(" #\\") for part in command.split("\n")[:3])
+    run_name = re.search(r"'run_name=(\S+)'", line).group(1)
+    lists = re.search(r"'hydra\.sweeper\.list_params=\{(\S+)\}'", line).group(1)
+    result = run(
+        "tokf-train", "--config-dir", str(SWEEPS), "--config-name", study,
+        "model.intent_round=true", f"run_name={run_name}", "--cfg", "job",
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    models = re.search(r"model:\[([^]]+)\]", lists).group(1).split(",")
+    hops = re.search(r"model\.hops:\[([^]]+)\]", lists).group(1).split(",")
+    seeds = re.search(r"seed:\[([^]]+)\]", lists).group(1).split(",")
+    trained = set()
+    for model, k, seed in zip(models, hops, seeds, strict=True):
+        graph = yaml.safe_load((REPO / "conf" / "model" / f"{model}.yaml").read_text())["graph"]
+        name = run_name.replace("${model.graph}", graph).replace("${model.hops}", k)
+        trained.add(name.replace("${seed}", seed))
+    evaluation = (SWEEPS / f"{study}_eval.yaml").read_text()
+    evaluation = evaluation.split(f"--config-name {study}_eval \\", 1)[1]
+    graphs = re.search(r"graph:\[([^]]+)\]", evaluation).group(1).split(",")
+    eval_hops = re.search(r"hops:\[([^]]+)\]", evaluation).group(1).split(",")
+    evaluated = {
+        f"{study}-{graph}-k{k}-seed{seed}"
+        for graph, k in zip(graphs, eval_hops, strict=True)
+        for seed in sorted(set(seeds))
+    }
+    assert evaluated == trained and len(trained) == len(models)
+    for name in trained:
+        parsed = communication.RUN.match(f"{name}-preset")
+        assert communication.FAMILIES[parsed["graph"]].endswith(" + intents")

@@ -21,3 +21,7 @@ root_weight: true
 activate_last: false
 seed: ${seed}
 cost_to_go: ${world.cost_to_go}   # a 4th input channel, the cost-to-go (set by world.cost_to_go)
+# A second communication round of the neighbours' tentative moves and where they stand
+# (tokf.models.intent; issue 19): model.intent_round=true
+intent_round: false
+intent_dim: 64

@@ -53,3 +53,26 @@ def test_movingai_export_round_trip(smoke_dataset, tmp_path):
         assert np.array_equal(instance.grid.obstacles, cases.obstacles(case))
         assert np.array_equal(instance.starts, cases.starts[case])
         assert np.array_equal(instance.goals, cases.goals[case])
+
+
+def test_a_batch_of_stored_steps_is_each_step_as_the_world_sees_it(smoke_dataset):
+    # The training store's batches carry every edge's towards flag and displacement p_j - p_i
+    # (the intent round reads the latter), step by step as the world's graph has them.
+    from tokf.data.steps import ExpertStepStore
+
+    cases = load_split(smoke_dataset, "valid")
+    store = ExpertStepStore.from_cases(cases, obs_radius=4, comm_radius=5.0)
+    chosen = [len(store) - 1, 0, 3]
+    batch = store[chosen]
+    assert batch.num_edges > 0
+    num_agents = cases.num_agents
+    offsets = np.cumsum([0, *(len(case_steps(cases, c)) for c in range(len(cases)))])
+    for position, step in enumerate(chosen):
+        case = int(np.searchsorted(offsets, step, side="right")) - 1
+        t = step - offsets[case]
+        expected = communication_graph(cases.joint_path(case)[t], cases.goals[case], 5.0)
+        lo, hi = position * num_agents, (position + 1) * num_agents
+        mine = (batch.edge_index[1] >= lo) & (batch.edge_index[1] < hi)
+        assert np.array_equal(batch.edge_index[:, mine].numpy() - lo, expected.edge_index)
+        assert np.array_equal(batch.towards[mine].numpy(), expected.towards)
+        assert np.array_equal(batch.displacement[mine].numpy(), expected.displacement)

@@ -21,8 +21,9 @@ def smoke_data_dir(smoke_dataset, tmp_path_factory):
     return folder
 
 
-@pytest.mark.parametrize("model", ["cnn_only", "gso", "sage", "tokf_sage", "gat"])
+@pytest.mark.parametrize("model", ["cnn_only", "gso", "sage", "tokf_sage", "gat", "sage+intent"])
 def test_every_model_trains_and_evaluates(model, smoke_data_dir, tmp_path):
+    model, _, intent = model.partition("+")  # +intent: with the intent round (tokf.models.intent)
     out = tmp_path / "run"
     result = run(
         "tokf-train",
@@ -32,6 +33,7 @@ def test_every_model_trains_and_evaluates(model, smoke_data_dir, tmp_path):
         f"data_dir={smoke_data_dir}",
         f"out_dir={out}",
         "model.hops=2",
+        f"model.intent_round={bool(intent)}",
     )
     assert result.returncode == 0, result.stderr[-3000:]
     checkpoints = sorted(p.name for p in (out / "checkpoints").iterdir())
@@ -42,6 +44,8 @@ def test_every_model_trains_and_evaluates(model, smoke_data_dir, tmp_path):
         assert set(summary["thetas"]) == {"layer0/theta_towards", "layer0/theta_backwards"}
     payload = read_policy_payload(out / "checkpoints" / "best.ckpt")
     assert payload["build"]["graph"] == {"cnn_only": "none"}.get(model, model)
+    assert payload["build"]["intent_round"] == bool(intent)
+    assert any(key.startswith("intent.") for key in payload["state_dict"]) == bool(intent)
 
     evaluation = tmp_path / "eval"
     result = run(

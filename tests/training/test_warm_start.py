@@ -39,6 +39,30 @@ def test_weights_start_from_the_policy_and_only_when_it_matches(tmp_path):
         warm_start(target, "no_such_model")
 
 
+def test_the_intent_round_starts_afresh_from_a_policy_without_it(tmp_path):
+    from torch_geometric.data import Data
+
+    source = ImitationModule(model={**SMALL, "seed": 1})
+    target = ImitationModule(model={**SMALL, "seed": 2, "intent_round": True})
+    warm_start(target, _policy_file(source, tmp_path / "source.pt"))
+    for key, value in source.policy.state_dict().items():
+        assert torch.equal(value, target.policy.state_dict()[key]), key
+    generator = torch.Generator().manual_seed(0)
+    data = Data(
+        x=torch.randint(0, 2, (6, 3, 11, 11), generator=generator, dtype=torch.uint8),
+        edge_index=torch.tensor([[0, 1, 2, 3], [1, 0, 3, 2]]),
+        towards=torch.tensor([True, False, True, True]),
+        displacement=torch.tensor([[1, 0], [-1, 0], [0, 2], [0, -2]]),
+    )
+    torch.testing.assert_close(target.policy.eval()(data), source.policy.eval()(data))
+    # The other way round the round's weights would be dropped: refused.
+    with pytest.raises(ValueError, match="intent_round: true in with_round.pt, false here"):
+        warm_start(source, _policy_file(target, tmp_path / "with_round.pt"))
+    wider = ImitationModule(model={**SMALL, "intent_round": True, "intent_dim": 8})
+    with pytest.raises(ValueError, match="intent_dim: 64 in with_round.pt, 8 here"):
+        warm_start(wider, tmp_path / "with_round.pt")
+
+
 def test_a_shipped_model_starts_a_run_by_name():
     payload = read_policy_payload(policy_path("cnn_only_ctg"))
     module = ImitationModule(model=dict(payload["build"]))

@@ -20,8 +20,8 @@ class ExpertStepStore(torch.utils.data.Dataset):
     """All expert steps of a set of cases with ``N`` agents each; grows with :meth:`add`.
 
     Item ``k`` is step ``k``: a graph of ``N`` agents (``x`` fields of view, ``y`` expert
-    actions, ``edge_index``, ``towards``). Index it with a list of steps (a batch sampler) to get
-    a ready ``Batch``.
+    actions, ``edge_index``, ``towards``, ``displacement``). Index it with a list of steps (a
+    batch sampler) to get a ready ``Batch``.
     """
 
     def __init__(
@@ -32,6 +32,7 @@ class ExpertStepStore(torch.utils.data.Dataset):
         self._actions: list[np.ndarray] = []
         self._edges: list[np.ndarray] = []
         self._towards: list[np.ndarray] = []
+        self._displacements: list[np.ndarray] = []  # E x 2 int16: p_j - p_i
         self._edge_counts: list[np.ndarray] = []
         self._dirty = True
         self.num_cases = 0
@@ -66,6 +67,7 @@ class ExpertStepStore(torch.utils.data.Dataset):
         self._actions.append(steps.actions)
         self._edges.append((graph.edge_index % num_agents).astype(np.int16))
         self._towards.append(graph.towards)
+        self._displacements.append(graph.displacement.astype(np.int16))
         self._edge_counts.append(np.bincount(step_of_edge, minlength=len(steps)))
         self._dirty = True
         self.num_cases += 1
@@ -78,12 +80,14 @@ class ExpertStepStore(torch.utils.data.Dataset):
         self.actions = torch.from_numpy(np.concatenate(self._actions))
         self.edges = torch.from_numpy(np.concatenate(self._edges, axis=1).astype(np.int64))
         self.towards = torch.from_numpy(np.concatenate(self._towards))
+        self.displacements = torch.from_numpy(np.concatenate(self._displacements))
         counts = np.concatenate(self._edge_counts)
         self.edge_offsets = torch.from_numpy(np.concatenate([[0], np.cumsum(counts)]))
         # Keep one consolidated chunk so that later adds append to it cheaply.
         self._observations, self._actions = [self.observations.numpy()], [self.actions.numpy()]
         self._edges = [self.edges.numpy().astype(np.int16)]
         self._towards, self._edge_counts = [self.towards.numpy()], [counts]
+        self._displacements = [self.displacements.numpy()]
         self._dirty = False
 
     @property
@@ -110,6 +114,7 @@ class ExpertStepStore(torch.utils.data.Dataset):
             y=self.actions[steps].reshape(-1),
             edge_index=edge_index,
             towards=self.towards[edge_ids],
+            displacement=self.displacements[edge_ids],
             batch=torch.arange(len(steps)).repeat_interleave(num_agents),
             ptr=torch.arange(len(steps) + 1) * num_agents,
         )

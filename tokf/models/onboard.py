@@ -126,6 +126,8 @@ class OnboardPolicy(nn.Module):
         super().__init__()
         # A frozen copy: inference only (outputs need no .detach()), the policy untouched.
         policy = copy.deepcopy(policy).eval().requires_grad_(False)
+        if policy.intent is not None:  # a second exchange after the first decision: not built
+            raise ValueError("no onboard form for a policy with an intent round (tokf-export)")
         graph = policy.graph
         encoder = policy.encoder
         # The encoder's layers, called directly: LiCNN.forward's any-leading-shape handling

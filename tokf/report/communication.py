@@ -21,19 +21,32 @@ from tokf.report.learning import BEYOND, NO_LEARNING
 from tokf.report.results import seed_mean_difference
 from tokf.report.tables import rows_not_in
 
-# <study>-<graph>-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
-RUN = re.compile(
-    r"(?P<study>comm_[a-z]+)-(?P<graph>none|gso|sage|tokf_sage|gat)-k(?P<hops>\d+)"
-    r"-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
-)
-FAMILIES = {
+GRAPHS = {
     "tokf_sage": "TOKF-GraphSAGE",
     "sage": "GraphSAGE",
     "gso": "GNN-GSO",
     "gat": "GATv2",
     "none": "CNN-only",
 }
+INTENT = "_intent"  # a run name's graph with the intent round (model.intent_round=true)
+# Each family, and after it the same family with the second round of neighbours' intents.
+FAMILIES = {
+    key + suffix: name + words
+    for key, name in GRAPHS.items()
+    for suffix, words in (("", ""), (INTENT, " + intents"))
+}
+# <study>-<graph>[_intent]-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
+RUN = re.compile(
+    rf"(?P<study>comm_[a-z]+)-(?P<graph>(?:{'|'.join(GRAPHS)})(?:{INTENT})?)-k(?P<hops>\d+)"
+    r"-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
+)
 BASELINE = "CNN-only"  # the family without communication
+# What each family is judged against: the intent round against its family without it, every
+# other family against CNN-only.
+REFERENCE = {
+    name: FAMILIES[key.removesuffix(INTENT)] if key.endswith(INTENT) else BASELINE
+    for key, name in FAMILIES.items()
+}
 PER_RUN_COLUMNS = [
     "split",
     "robots",
@@ -143,29 +156,31 @@ def _judged(value: float, error: float, lower: str, higher: str) -> str:
 
 
 def verdict_lines(summary: pd.DataFrame) -> list[str]:
-    """For each split and execution, each GNN family against CNN-only (flowtime over the lower
-    bound, and success where it differs), and each family against no learning."""
+    """For each split and execution, each family against its :data:`REFERENCE` (flowtime over
+    the lower bound, and success where it differs), and each family against no learning."""
     lines = []
     several = summary["execution"].nunique() > 1  # else the section names the one
     for (split, robots, execution), rows in summary.groupby(["split", "robots", "execution"]):
         rows = rows.set_index("family")
         where = f"{robots} robots (`{split}`)" + (f", {execution}" if several else "")
-        if BASELINE in rows.index:
-            baseline = rows.loc[BASELINE]
-            for family, row in rows.drop(index=BASELINE).iterrows():
-                if row["seeds"] < 2 or baseline["seeds"] < 2:
-                    lines.append(f"- {where}: {family} vs {BASELINE}: one seed, no spread")
-                    continue
-                value, error = seed_mean_difference(row, baseline, "flowtime_over_lower_bound")
-                judged = _judged(value, error, "shorter paths", "longer paths")
-                text = f"{judged} (flowtime / lower bound {value:+.3f} ± {error:.3f})"
-                success, success_error = seed_mean_difference(row, baseline, "success_rate")
-                if success != 0:
-                    text += (
-                        f"; success {_judged(success, success_error, 'lower', 'higher')} "
-                        f"({success:+.3f} ± {success_error:.3f})"
-                    )
-                lines.append(f"- {where}: {family} vs {BASELINE}: {text}")
+        for family, row in rows.iterrows():
+            reference = REFERENCE[family]
+            if family == reference or reference not in rows.index:
+                continue
+            baseline = rows.loc[reference]
+            if row["seeds"] < 2 or baseline["seeds"] < 2:
+                lines.append(f"- {where}: {family} vs {reference}: one seed, no spread")
+                continue
+            value, error = seed_mean_difference(row, baseline, "flowtime_over_lower_bound")
+            judged = _judged(value, error, "shorter paths", "longer paths")
+            text = f"{judged} (flowtime / lower bound {value:+.3f} ± {error:.3f})"
+            success, success_error = seed_mean_difference(row, baseline, "success_rate")
+            if success != 0:
+                text += (
+                    f"; success {_judged(success, success_error, 'lower', 'higher')} "
+                    f"({success:+.3f} ± {success_error:.3f})"
+                )
+            lines.append(f"- {where}: {family} vs {reference}: {text}")
         for family, row in rows.iterrows():
             mean, spread = row["flowtime_vs_no_learning_mean"], row["flowtime_vs_no_learning_std"]
             if pd.isna(mean) or row["seeds"] < 2:
@@ -185,8 +200,9 @@ def verdict_lines(summary: pd.DataFrame) -> list[str]:
 
 
 def table(summary: pd.DataFrame) -> pd.DataFrame:
-    """Families (rows, CNN-only last) x robots (and execution, where several) of ``success /
-    flowtime over the lower bound ± sd / change vs no learning ± sd (seeds)`` cells."""
+    """Families (rows, in :data:`FAMILIES`' order) x robots (and execution, where several) of
+    ``success / flowtime over the lower bound ± sd / change vs no learning ± sd (seeds)``
+    cells."""
 
     def spread(mean: float, std: float, percent: bool = False) -> str:
         if pd.isna(mean):

@@ -782,11 +782,18 @@ def communication_section_of(
     table = communication.table(summary)
     executions = sorted(summary["execution"].unique())
     under = f" under `{executions[0]}`" if len(executions) == 1 else ""
+    intents = (
+        " A family `+ intents` adds a second communication round, its neighbours' tentative "
+        "moves and where they stand (`model.intent_round=true`), and is judged against the "
+        "same family without it."
+        if per_run["family"].str.endswith("+ intents").any()
+        else ""
+    )
     return Section(
         f"## {study.heading}\n\n"
         f"`tokf-train --config-dir sweeps --config-name {study.name}`, then "
         f"`{study.name}_eval`: TOKF-GraphSAGE, GraphSAGE, GNN-GSO and GATv2 (attention; K = 3) "
-        f"against CNN-only, {study.setting}{under}. "
+        f"against CNN-only, {study.setting}{under}.{intents} "
         "Per cell: success rate / flowtime over the lower bound / flowtime against the same "
         "execution without learning (per case, on the cases both solved), mean ± standard "
         "deviation over seeds (number of seeds). A difference counts only beyond twice its "
@@ -803,7 +810,8 @@ def communication_section_of(
 
 
 def study_section(inputs: Inputs, study: CommunicationStudy, counterparts: str) -> Section | None:
-    """``study``'s section: each GNN family against CNN-only over training seeds, and each
+    """``study``'s section: each GNN family against CNN-only over training seeds (a family with
+    the intent round against itself without it), and each
     against the same execution without learning, its rows in ``<eval_dir>/<counterparts>``
     (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows
     (``inputs.committed_runs``)."""

@@ -83,6 +83,7 @@ class LearnedPolicy(ScoredPolicy):
             ),
             torch.from_numpy(graph.edge_index).to(self.device),
             torch.from_numpy(graph.towards).to(self.device),
+            torch.from_numpy(graph.displacement).to(self.device),
         )
         return logits.float().cpu().numpy().reshape(batch, num_agents, -1)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import logging
 import os
@@ -12,6 +13,7 @@ import torch
 from lightning.pytorch import Trainer
 
 from tokf.io import atomic_write_text
+from tokf.models.policy import build_policy
 from tokf.rollout.policy import policy_path, read_policy_payload, save_policy_file
 from tokf.training.datamodule import ImitationDataModule
 from tokf.training.module import ImitationModule
@@ -68,11 +70,19 @@ ARCHITECTURE_KEYS = (
 def warm_start(module: ImitationModule, init_from: str | Path) -> None:
     """Start ``module``'s weights from a policy (a shipped name, a policy file or a training
     checkpoint): fine-tuning, e.g. a model trained on 10 robots continued on crowds. The
-    architecture and the observation must match; the optimizer and schedule start afresh."""
+    architecture and the observation must match; the optimizer and schedule start afresh.
+    A policy with the intent round (``model.intent_round``) may start from one without it:
+    the round is new, and starts as no correction (the source's decisions, move for move)."""
     path = policy_path(init_from)
     payload = read_policy_payload(path)
-    build, world = dict(payload["build"]), payload.get("world", {})
-    ours = dict(module.hparams.model)
+    world = payload.get("world", {})
+    # A build argument left out is build_policy's default (configs spell every one, tests not).
+    defaults = {
+        name: parameter.default
+        for name, parameter in inspect.signature(build_policy).parameters.items()
+    }
+    build = {**defaults, **dict(payload["build"])}
+    ours = {**defaults, **dict(module.hparams.model)}
     differ = [
         f"{key}: {build.get(key)!r} in {path.name}, {ours.get(key)!r} here"
         for key in ARCHITECTURE_KEYS
@@ -81,8 +91,19 @@ def warm_start(module: ImitationModule, init_from: str | Path) -> None:
     radius = world.get("obs_radius", 5)  # files that predate the key used the default
     if radius != module.hparams.obs_radius:
         differ.append(f"obs_radius: {radius} in {path.name}, {module.hparams.obs_radius} here")
+    theirs_intent, ours_intent = bool(build["intent_round"]), bool(ours["intent_round"])
+    if theirs_intent and not ours_intent:
+        differ.append(f"intent_round: true in {path.name}, false here (its round would be lost)")
+    elif theirs_intent and build["intent_dim"] != ours["intent_dim"]:
+        theirs, here = build["intent_dim"], ours["intent_dim"]
+        differ.append(f"intent_dim: {theirs} in {path.name}, {here} here")
     if differ:
         raise ValueError(f"init_from={init_from}: the model does not match ({'; '.join(differ)})")
+    if ours_intent and not theirs_intent:
+        missing, unexpected = module.policy.load_state_dict(payload["state_dict"], strict=False)
+        assert not unexpected and all(key.startswith("intent.") for key in missing), missing
+        log.info("weights start from %s; the intent round starts afresh", path)
+        return
     module.policy.load_state_dict(payload["state_dict"])
     log.info("weights start from %s", path)
 

@@ -12,7 +12,8 @@ from tokf.rollout.policy import POLICY_FORMAT
 
 
 class ImitationModule(LightningModule):
-    """Cross-entropy on the expert's action of every agent at every step.
+    """Cross-entropy on the expert's action of every agent at every step (the mean over the
+    policy's communication rounds, so that a first round's tentative move is one too).
 
     ``model`` holds the keyword arguments of :func:`tokf.models.policy.build_policy`, so a
     checkpoint rebuilds its policy with no code beyond tokf's. Every checkpoint also carries a
@@ -44,8 +45,9 @@ class ImitationModule(LightningModule):
         return self.policy(batch)
 
     def _step(self, batch, stage: str) -> torch.Tensor:
-        logits = self.policy(batch)
-        loss = F.cross_entropy(logits, batch.y)
+        rounds = self.policy.round_logits(batch)
+        logits = rounds[-1]
+        loss = torch.stack([F.cross_entropy(scores, batch.y) for scores in rounds]).mean()
         accuracy = (logits.argmax(-1) == batch.y).float().mean()
         size = batch.num_graphs
         self.log(
