@@ -130,7 +130,10 @@ def crowd_step_seconds(
     offset = torch.randint(1, robots, (nodes * degree,), generator=generator)
     source = target // robots * robots + (target % robots + offset) % robots  # same state
     towards = torch.rand(source.numel(), generator=generator) < 0.5
-    data = Data(x=x, edge_index=torch.stack([source, target]), towards=towards)
+    displacement = torch.randint(-5, 6, (source.numel(), 2), generator=generator)  # intent round
+    data = Data(
+        x=x, edge_index=torch.stack([source, target]), towards=towards, displacement=displacement
+    )
     model = build_policy(graph=graph, hops=hops, cost_to_go=True, **(model_options or {}))
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
 
@@ -254,8 +257,11 @@ def main(argv: list[str] | None = None) -> None:
     print("\ntraining throughput, agent-samples/s (median step, fp32 eager):")
     families = [("none", 1, {}), ("gso", 3, {}), ("sage", 2, {}), ("sage", 3, {})]
     families += [("tokf_sage", 3, {}), ("gat", 3, {}), ("gat", 3, {"attention_heads": 4})]
+    families += [("none", 1, {"intent_round": True}), ("tokf_sage", 3, {"intent_round": True})]
     names = [
-        f"{graph:<10} K={hops}" + (f", {options['attention_heads']} heads" if options else "")
+        f"{graph:<10} K={hops}"
+        + (f", {options['attention_heads']} heads" if "attention_heads" in options else "")
+        + (" + intents" if options.get("intent_round") else "")
         for graph, hops, options in families
     ]
     for name, (graph, hops, options) in zip(names, families):
