@@ -29,11 +29,12 @@ GRAPHS = {
     "none": "CNN-only",
 }
 INTENT = "_intent"  # a run name's graph with the intent round (model.intent_round=true)
+INTENT_WORDS = " + intents"  # and its family's name
 # Each family, and after it the same family with the second round of neighbours' intents.
 FAMILIES = {
     key + suffix: name + words
     for key, name in GRAPHS.items()
-    for suffix, words in (("", ""), (INTENT, " + intents"))
+    for suffix, words in (("", ""), (INTENT, INTENT_WORDS))
 }
 # <study>-<graph>[_intent]-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
 RUN = re.compile(

@@ -786,7 +786,7 @@ def communication_section_of(
         " A family `+ intents` adds a second communication round, its neighbours' tentative "
         "moves and where they stand (`model.intent_round=true`), and is judged against the "
         "same family without it."
-        if per_run["family"].str.endswith("+ intents").any()
+        if per_run["family"].str.endswith(communication.INTENT_WORDS).any()
         else ""
     )
     return Section(
@@ -811,10 +811,9 @@ def communication_section_of(
 
 def study_section(inputs: Inputs, study: CommunicationStudy, counterparts: str) -> Section | None:
     """``study``'s section: each GNN family against CNN-only over training seeds (a family with
-    the intent round against itself without it), and each
-    against the same execution without learning, its rows in ``<eval_dir>/<counterparts>``
-    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows
-    (``inputs.committed_runs``)."""
+    the intent round against itself without it), and each against the same execution without
+    learning, its rows in ``<eval_dir>/<counterparts>`` (:mod:`tokf.report.communication`);
+    the runs evaluated here join the committed rows (``inputs.committed_runs``)."""
     committed = inputs.committed_runs(study)
     runs = inputs.evaluations(study.name)
     if runs.empty:
