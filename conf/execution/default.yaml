@@ -13,3 +13,4 @@ swap: null              # true (pibt): robots that must pass in a corridor back 
 make_way: null          # true (with swap): a pushed robot steps out of its pusher's way
 distance_weight: null  # w >= 0: rank by log-probability minus w x each move's BFS distance to the goal
 repair_after: null     # n > 0 (pibt): robots not closer to their goals for n steps plan with their neighbours (windowed PBS)
+progress_priority: null # w >= 0 (pibt): priority + w x the robot's probability of a move closer to its goal

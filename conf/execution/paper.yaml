@@ -13,3 +13,4 @@ swap: false
 make_way: false
 distance_weight: 0.0
 repair_after: 0
+progress_priority: 0.0

@@ -141,28 +141,33 @@ def test_families_are_judged_against_cnn_only_by_twice_the_standard_error_over_s
     assert "success" not in lines.split("vs CNN-only")[1].split("\n")[0]  # equal success: unsaid
 
 
-def test_a_family_with_the_intent_round_is_judged_against_itself_without_it(tmp_path):
-    # Its runs are named <graph>_intent, as sweeps/comm_mazes.yaml's header trains them.
+@pytest.mark.parametrize("suffix", sorted(communication.VARIANTS))
+def test_a_family_s_variant_is_judged_against_the_family_without_it(tmp_path, suffix):
+    # Its runs are named <graph><suffix> (_intent, _fov15), as sweeps/comm_mazes.yaml's header
+    # trains them.
+    words = communication.VARIANTS[suffix][0]
     for seed in range(2):
-        write_eval(tmp_path / "comm_dense", run_folder("tokf_sage_intent", seed), [110.0, 120.0])
+        write_eval(tmp_path / "comm_dense", run_folder("tokf_sage" + suffix, seed), [110.0, 120.0])
         write_eval(tmp_path / "comm_dense", run_folder("tokf_sage", seed), [130.0, 140.0])
         write_eval(tmp_path / "comm_dense", run_folder("none", seed), [110.0, 121.0])
     runs = communication.per_run(load_evaluations(tmp_path, "comm_dense"), pd.DataFrame())
-    assert set(runs["family"]) == {"TOKF-GraphSAGE + intents", "TOKF-GraphSAGE", "CNN-only"}
+    variant = "TOKF-GraphSAGE" + words
+    assert set(runs["family"]) == {variant, "TOKF-GraphSAGE", "CNN-only"}
     lines = communication.verdict_lines(communication.over_seeds(runs))
     # 1.15 against its own family's 1.35 (no spread: any difference is beyond the error) ...
-    assert any("TOKF-GraphSAGE + intents vs TOKF-GraphSAGE: shorter paths" in x for x in lines)
+    assert any(f"{variant} vs TOKF-GraphSAGE: shorter paths" in x for x in lines)
     # ... and never against CNN-only, whose 1.155 it would merely equal.
-    assert not any("+ intents vs CNN-only" in line for line in lines)
+    assert not any(f"{words} vs CNN-only" in line for line in lines)
     assert any("- 150 robots (`test_032_0150`): TOKF-GraphSAGE vs CNN-only" in x for x in lines)
     table = communication.table(communication.over_seeds(runs))
-    assert list(table.index) == ["TOKF-GraphSAGE", "TOKF-GraphSAGE + intents", "CNN-only"]
+    assert list(table.index) == ["TOKF-GraphSAGE", variant, "CNN-only"]
     from tokf.report.report import DENSE_STUDY, communication_section_of
 
     section = communication_section_of(DENSE_STUDY, runs, ["here"], None)
+    assert f"A family `{words.strip()}` adds" in section.text
     assert "is judged against the same family without it" in section.text
     plain = communication_section_of(DENSE_STUDY, runs[runs["hops"] == 1], ["here"], None)
-    assert "+ intents" not in plain.text
+    assert words not in plain.text
 
 
 def test_one_seed_is_not_judged():

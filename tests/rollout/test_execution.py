@@ -58,6 +58,7 @@ EXECUTIONS = [
         "give_way": True,
         "repair_after": 2,
     },
+    {"action_selection": "sample", "shield": "pibt", "give_way": True, "progress_priority": 2.0},
 ]
 
 
@@ -452,3 +453,29 @@ def test_method_labels_tell_sampling_temperatures_apart() -> None:
     assert label(action_selection="sample") == "tokf_sage_k3 (sample, naive)"
     assert label(action_selection="sample", temperature=1.5) == "tokf_sage_k3 (sample T1.5, naive)"
     assert label(temperature=1.5) == "tokf_sage_k3 (argmax, naive)"
+
+
+def test_progress_priority_lets_the_robot_sure_of_its_step_home_decide_first() -> None:
+    """Two robots want the free centre of a 3x3 room, each its only step home: robot 0 is sure
+    of it (its scores), robot 1 barely prefers it to staying. PIBT's clocks are equal, so its
+    random tie-break decides who gets the cell; with the progress priority robot 0 does, on
+    every seed."""
+    obstacles = np.zeros((1, 3, 3), dtype=bool)
+    starts, goals = np.array([[[1, 0], [0, 1]]]), np.array([[[1, 2], [2, 1]]])
+    scores = [[0.0, 0.0, 0.0, 10.0, 0.0], [0.0, 0.0, 0.1, 0.0, 0.0]]  # right; down, barely
+
+    def centre_goes_to_robot_0(seed: int, weight: float) -> bool:
+        execution = Execution(shield="pibt", seed=seed, progress_priority=weight)
+        policy = FixedScores(scores, execution)  # one row of scores per robot
+        policy.reset(obstacles, goals)
+        actions = policy.act(starts)[0].tolist()
+        assert actions != [3, 2]  # never both into the centre
+        return actions[0] == 3
+
+    assert not all(centre_goes_to_robot_0(seed, 0.0) for seed in range(16))
+    assert all(centre_goes_to_robot_0(seed, 2.0) for seed in range(16))
+    assert "progress priority x2" in Execution(shield="pibt", progress_priority=2).label()
+    with pytest.raises(ValueError, match="progress_priority must be >= 0"):
+        Execution(shield="pibt", progress_priority=-1)
+    with pytest.raises(ValueError, match="progress_priority is an option of shield='pibt'"):
+        Execution(progress_priority=1)

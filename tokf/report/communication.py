@@ -28,26 +28,56 @@ GRAPHS = {
     "gat": "GATv2",
     "none": "CNN-only",
 }
-INTENT = "_intent"  # a run name's graph with the intent round (model.intent_round=true)
-INTENT_WORDS = " + intents"  # and its family's name
-# Each family, and after it the same family with the second round of neighbours' intents.
+# A family's variants: the suffix of a run name's graph, the words after the family's name, and
+# what the variant changes, in words: the second round of neighbours' intents and a larger field
+# of view. A variant is judged against the same family without it.
+VARIANTS = {
+    "_intent": (
+        " + intents",
+        "a second communication round, its neighbours' tentative moves and where they stand "
+        "(`model.intent_round=true`)",
+    ),
+    "_fov15": (
+        " + 15×15 view",
+        "a field of view of 15 × 15 cells instead of 11 × 11 (`world.obs_radius=7 model.fov=15`)",
+    ),
+}
+# Each family, and after it each of its variants.
 FAMILIES = {
     key + suffix: name + words
     for key, name in GRAPHS.items()
-    for suffix, words in (("", ""), (INTENT, INTENT_WORDS))
+    for suffix, words in (("", ""), *((suffix, words) for suffix, (words, _) in VARIANTS.items()))
 }
-# <study>-<graph>[_intent]-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
+# <study>-<graph>[<variant>]-k<K>-seed<S>-<execution preset>: sweeps/comm_*_eval.yaml's folders.
 RUN = re.compile(
-    rf"(?P<study>comm_[a-z]+)-(?P<graph>(?:{'|'.join(GRAPHS)})(?:{INTENT})?)-k(?P<hops>\d+)"
-    r"-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
+    rf"(?P<study>comm_[a-z]+)-(?P<graph>(?:{'|'.join(GRAPHS)})(?:{'|'.join(VARIANTS)})?)"
+    r"-k(?P<hops>\d+)-seed(?P<seed>\d+)-(?P<preset>[A-Za-z0-9_]+)"
 )
 BASELINE = "CNN-only"  # the family without communication
-# What each family is judged against: the intent round against its family without it, every
-# other family against CNN-only.
-REFERENCE = {
-    name: FAMILIES[key.removesuffix(INTENT)] if key.endswith(INTENT) else BASELINE
-    for key, name in FAMILIES.items()
-}
+
+
+def _reference(key: str) -> str:
+    """What family ``key`` (a run name's graph) is judged against: a variant against its family
+    without it, every other family against CNN-only."""
+    for suffix in VARIANTS:
+        if key.endswith(suffix):
+            return FAMILIES[key.removesuffix(suffix)]
+    return BASELINE
+
+
+REFERENCE = {name: _reference(key) for key, name in FAMILIES.items()}
+
+
+def variant_sentences(families: pd.Series) -> list[str]:
+    """A sentence for each variant among ``families`` (family names): what it changes."""
+    return [
+        f"A family `{words.strip()}` adds {change}, and is judged against the same family "
+        "without it."
+        for words, change in VARIANTS.values()
+        if families.str.endswith(words).any()
+    ]
+
+
 PER_RUN_COLUMNS = [
     "split",
     "robots",

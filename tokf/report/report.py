@@ -782,18 +782,12 @@ def communication_section_of(
     table = communication.table(summary)
     executions = sorted(summary["execution"].unique())
     under = f" under `{executions[0]}`" if len(executions) == 1 else ""
-    intents = (
-        " A family `+ intents` adds a second communication round, its neighbours' tentative "
-        "moves and where they stand (`model.intent_round=true`), and is judged against the "
-        "same family without it."
-        if per_run["family"].str.endswith(communication.INTENT_WORDS).any()
-        else ""
-    )
+    variants = "".join(" " + line for line in communication.variant_sentences(per_run["family"]))
     return Section(
         f"## {study.heading}\n\n"
         f"`tokf-train --config-dir sweeps --config-name {study.name}`, then "
         f"`{study.name}_eval`: TOKF-GraphSAGE, GraphSAGE, GNN-GSO and GATv2 (attention; K = 3) "
-        f"against CNN-only, {study.setting}{under}.{intents} "
+        f"against CNN-only, {study.setting}{under}.{variants} "
         "Per cell: success rate / flowtime over the lower bound / flowtime against the same "
         "execution without learning (per case, on the cases both solved), mean ± standard "
         "deviation over seeds (number of seeds). A difference counts only beyond twice its "

@@ -38,6 +38,13 @@ way to word it. The settings:
   low for n steps and the robots within a few cells of it plan their next steps together by
   windowed PBS (the map's other robots ignored) and follow that plan under PIBT
   (:mod:`tokf.rollout.repair`): a neighbourhood's search where the greedy rules go in circles.
+- ``progress_priority`` (w >= 0, ``pibt``): each robot's PIBT priority gains ``w`` times its
+  probability (the soft-max of its scores) of a move closer to its goal, so robots whose policy
+  would step home decide first and those that would wait or step aside are the ones pushed.
+  It weighs against PIBT's own order, one per step off the goal plus a random tie-break in
+  [0, 1) (in one-shot MAPF every robot not yet home has the same clock, so the tie-break alone
+  orders them): from w = 1 a sure step home outweighs any tie-break, w = 4 outweighs four
+  steps of the clock. What the robot's own scores say: the decision stays decentralized.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``. In
@@ -84,6 +91,7 @@ class Execution:
     make_way: bool = False
     distance_weight: float = 0.0
     repair_after: int = 0
+    progress_priority: float = 0.0
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -123,6 +131,12 @@ class Execution:
             raise ValueError(
                 f"repair_after is an option of shield='pibt', got shield={self.shield!r}"
             )
+        if not self.progress_priority >= 0:
+            raise ValueError(f"progress_priority must be >= 0, got {self.progress_priority}")
+        if self.progress_priority and self.shield != "pibt":
+            raise ValueError(
+                f"progress_priority is an option of shield='pibt', got shield={self.shield!r}"
+            )
 
     @property
     def greedy_when_stuck(self) -> bool:
@@ -157,6 +171,8 @@ class Execution:
             parts.append(f"distance x{self.distance_weight:g}")
         if self.repair_after:
             parts.append(f"repair {self.repair_after}")
+        if self.progress_priority:
+            parts.append(f"progress priority x{self.progress_priority:g}")
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -259,6 +275,7 @@ class ScoredPolicy(BatchAxisPolicy):
             or execution.greedy_when_stuck
             or execution.distance_weight > 0
             or execution.repair_after > 0
+            or execution.progress_priority > 0
         )
         if self._reads_fields() or needed:
             self.fields = GoalFields(obstacles, goals)
@@ -337,6 +354,15 @@ class ScoredPolicy(BatchAxisPolicy):
         log_probs = shifted - np.log(np.exp(shifted).sum(-1, keepdims=True))
         return log_probs - self.execution.distance_weight * distance
 
+    def _progress(self, scores: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """``B x N``: the soft-max of each robot's ``scores`` over its valid moves, summed over
+        the moves whose cell is closer to its goal than its own."""
+        distance = self._move_distances(positions, far=FAR)
+        closer = distance < distance[..., IDLE, None]
+        keys = np.where(valid_targets(self.obstacles, positions), scores, -np.inf)
+        weights = np.exp(keys - keys.max(-1, keepdims=True))
+        return (weights * closer).sum(-1) / weights.sum(-1)
+
     def keep(self, cases: np.ndarray) -> bool:
         cases = np.asarray(cases, dtype=np.int64)
         self.obstacles, self.goals = self.obstacles[cases], self.goals[cases]
@@ -365,6 +391,8 @@ class ScoredPolicy(BatchAxisPolicy):
         execution = self.execution
         if execution.distance_weight:
             scores = self._distance_biased(scores, positions)
+        # read before sampling or the loop rule change the scores: the policy's own preference
+        progress = self._progress(scores, positions) if execution.progress_priority else None
         sampling = execution.action_selection == "sample"
         stuck = self._stuck(positions) if execution.stuck_steps else None
         greedy = execution.greedy_when_stuck
@@ -392,6 +420,8 @@ class ScoredPolicy(BatchAxisPolicy):
         self._arrived = None
         self._priorities = update_priorities(self._priorities, self._epsilon, arrived)
         priorities = self._priorities
+        if progress is not None:
+            priorities = priorities + execution.progress_priority * progress
         if self._repair is not None:
             here = positions[..., None, :]
             distances = self.fields.at(here[..., 0], here[..., 1], far=FAR)[..., 0]
