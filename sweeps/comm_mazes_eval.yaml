@@ -10,6 +10,9 @@
 # The runs with the intent round (comm_mazes.yaml's header, model.intent_round=true):
 #   tokf-evaluate --config-dir sweeps --config-name comm_mazes_eval \
 #     'hydra.sweeper.list_params={graph:[tokf_sage_intent,none_intent],hops:[3,1]}'
+# The runs with a 15x15 field of view (comm_mazes.yaml's header, world.obs_radius=7):
+#   tokf-evaluate --config-dir sweeps --config-name comm_mazes_eval \
+#     'hydra.sweeper.list_params={graph:[tokf_sage_fov15,none_fov15],hops:[3,1]}'
 # Each job writes outputs/eval/comm_mazes/pogema_mazes_1-4/<run>-<execution>/ (~4 min on one core).
 defaults:
   - evaluate

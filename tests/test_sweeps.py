@@ -299,22 +299,34 @@ def test_no_sweep_is_shadowed_by_a_command_config():
     }
 
 
-@pytest.mark.parametrize("study", ["comm_dense", "comm_mazes"])
-def test_the_intent_round_of_a_communication_study_is_its_header_s_commands(study):
-    # The same families with model.intent_round=true, runs named <graph>_intent, which the
-    # evaluation's header line reads and the report tells apart (tokf.report.communication).
+VARIANTS = {  # a communication study's variant: its runs' suffix, the training's overrides
+    "_intent": "model.intent_round=true",
+    "_fov15": "world.obs_radius=7 model.fov=15",
+}
+
+
+@pytest.mark.parametrize(
+    ("study", "suffix"),
+    [("comm_dense", "_intent"), ("comm_mazes", "_intent"), ("comm_dense", "_fov15"),
+     ("comm_mazes", "_fov15")],
+)
+def test_a_communication_study_s_variant_is_its_header_s_commands(study, suffix):
+    # The same families trained with the variant's overrides, runs named <graph><suffix>, which
+    # the evaluation's header line reads and the report tells apart (tokf.report.communication).
     import re
 
     from tokf.report import communication
 
+    overrides = VARIANTS[suffix]
     header = (SWEEPS / f"{study}.yaml").read_text()
-    command = header.split(f"--config-name {study} model.intent_round=true", 1)[1]
+    command = header.split(f"--config-name {study} {overrides}", 1)[1]
     line = " ".join(part.strip(" #\\") for part in command.split("\n")[:3])
     run_name = re.search(r"'run_name=(\S+)'", line).group(1)
+    assert f"{suffix}-k" in run_name
     lists = re.search(r"'hydra\.sweeper\.list_params=\{(\S+)\}'", line).group(1)
     result = run(
         "tokf-train", "--config-dir", str(SWEEPS), "--config-name", study,
-        "model.intent_round=true", f"run_name={run_name}", "--cfg", "job",
+        *overrides.split(), f"run_name={run_name}", "--cfg", "job",
     )
     assert result.returncode == 0, result.stderr[-2000:]
     models = re.search(r"model:\[([^]]+)\]", lists).group(1).split(",")
@@ -326,15 +338,17 @@ def test_the_intent_round_of_a_communication_study_is_its_header_s_commands(stud
         name = run_name.replace("${model.graph}", graph).replace("${model.hops}", k)
         trained.add(name.replace("${seed}", seed))
     evaluation = (SWEEPS / f"{study}_eval.yaml").read_text()
-    evaluation = evaluation.split(f"--config-name {study}_eval \\", 1)[1]
-    graphs = re.search(r"graph:\[([^]]+)\]", evaluation).group(1).split(",")
-    eval_hops = re.search(r"hops:\[([^]]+)\]", evaluation).group(1).split(",")
+    lists = re.findall(r"graph:\[([^]]+)\],hops:\[([^]]+)\]", evaluation)
+    graphs, eval_hops = next(
+        (g.split(","), k.split(",")) for g, k in lists if g.split(",")[0].endswith(suffix)
+    )
     evaluated = {
         f"{study}-{graph}-k{k}-seed{seed}"
         for graph, k in zip(graphs, eval_hops, strict=True)
         for seed in sorted(set(seeds))
     }
     assert evaluated == trained and len(trained) == len(models)
+    words = communication.VARIANTS[suffix][0]
     for name in trained:
         parsed = communication.RUN.match(f"{name}-preset")
-        assert communication.FAMILIES[parsed["graph"]].endswith(" + intents")
+        assert communication.FAMILIES[parsed["graph"]].endswith(words)
