@@ -14,6 +14,11 @@
 #   tokf-train --config-dir sweeps --config-name comm_dense model.intent_round=true \
 #     'run_name=comm_dense-${model.graph}_intent-k${model.hops}-seed${seed}' \
 #     'hydra.sweeper.list_params={model:[tokf_sage,tokf_sage,tokf_sage],model.hops:[3,3,3],seed:[0,1,2]}'
+# TOKF and CNN-only with a 15x15 field of view (world.obs_radius=7, 11x11 otherwise), their runs
+# named <graph>_fov15:
+#   tokf-train --config-dir sweeps --config-name comm_dense world.obs_radius=7 model.fov=15 \
+#     'run_name=comm_dense-${model.graph}_fov15-k${model.hops}-seed${seed}' \
+#     'hydra.sweeper.list_params={model:[tokf_sage,cnn_only,tokf_sage,cnn_only,tokf_sage,cnn_only],model.hops:[3,1,3,1,3,1],seed:[0,0,1,1,2,2]}'
 # Runs: outputs/runs/comm_dense-<graph>-k<K>-seed<S>/ (~9 min each on one core, two at a time).
 # Some of it, by replacing the list (as sweeps/seeds.yaml), e.g. attention alone:
 #   tokf-train ... 'hydra.sweeper.list_params={model:[gat,gat,gat],model.hops:[3,3,3],seed:[0,1,2]}'

@@ -7,6 +7,9 @@
 # The runs with the intent round (comm_dense.yaml's header, model.intent_round=true):
 #   tokf-evaluate --config-dir sweeps --config-name comm_dense_eval \
 #     'hydra.sweeper.list_params={graph:[tokf_sage_intent],hops:[3]}'
+# The runs with a 15x15 field of view (comm_dense.yaml's header, world.obs_radius=7):
+#   tokf-evaluate --config-dir sweeps --config-name comm_dense_eval \
+#     'hydra.sweeper.list_params={graph:[tokf_sage_fov15,none_fov15],hops:[3,1]}'
 # Each job writes outputs/eval/comm_dense/<split>/<run>-<execution>/.
 defaults:
   - evaluate
