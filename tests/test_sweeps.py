@@ -307,8 +307,7 @@ VARIANTS = {  # a communication study's variant: its runs' suffix, the training'
 
 @pytest.mark.parametrize(
     ("study", "suffix"),
-    [("comm_dense", "_intent"), ("comm_mazes", "_intent"), ("comm_dense", "_fov15"),
-     ("comm_mazes", "_fov15")],
+    [(study, suffix) for suffix in VARIANTS for study in ("comm_dense", "comm_mazes")],
 )
 def test_a_communication_study_s_variant_is_its_header_s_commands(study, suffix):
     # The same families trained with the variant's overrides, runs named <graph><suffix>, which

@@ -804,10 +804,11 @@ def communication_section_of(
 
 
 def study_section(inputs: Inputs, study: CommunicationStudy, counterparts: str) -> Section | None:
-    """``study``'s section: each GNN family against CNN-only over training seeds (a family with
-    the intent round against itself without it), and each against the same execution without
-    learning, its rows in ``<eval_dir>/<counterparts>`` (:mod:`tokf.report.communication`);
-    the runs evaluated here join the committed rows (``inputs.committed_runs``)."""
+    """``study``'s section: each GNN family against CNN-only over training seeds (a family's
+    variant, ``communication.VARIANTS``, against the family without it), and each against the
+    same execution without learning, its rows in ``<eval_dir>/<counterparts>``
+    (:mod:`tokf.report.communication`); the runs evaluated here join the committed rows
+    (``inputs.committed_runs``)."""
     committed = inputs.committed_runs(study)
     runs = inputs.evaluations(study.name)
     if runs.empty:
