@@ -11,8 +11,11 @@ defaults:
   - execution: default  # the policy's own; a preset of conf/execution, or execution.<key>=...
   - suite: null         # pogema_random | pogema_mazes | pogema_warehouse | movingai, and the
                         # lifelong pogema_lmapf_random | pogema_lmapf_mazes | pogema_lmapf_warehouse
+                        # | lorr2023 (the League of Robot Runners 2023, turning robots)
   - _self_
 
+world:
+  action_model: null  # four_connected | turning (LoRR's MAPF_T: suite=lorr2023); null: the suite's own
 policy: ???           # a shipped model's name, a policy.pt / .ckpt path, pibt, no_learning, orca or expert
 instances: null       # a dataset split folder, or a glob of .scen files (.map beside them); not with suite=
 num_agents: null      # required with .scen files

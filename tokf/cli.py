@@ -169,10 +169,14 @@ def train(cfg: DictConfig) -> None:
 def evaluate(cfg: DictConfig) -> None:
     """``tokf-evaluate``: roll a policy out on a split, on .scen files or on a suite."""
     from tokf.rollout.evaluate import evaluate_policy, open_policy
+    from tokf.world.turning import check_action_model
 
     _set_threads(cfg.threads)
     execution = OmegaConf.to_container(cfg.execution, resolve=True)
     planner = OmegaConf.to_container(cfg.rhcr, resolve=True)
+    action_model = cfg.world.action_model
+    if action_model is not None:
+        check_action_model(action_model)
     if cfg.get("suite"):
         from tokf.suites import evaluate_suite
         from tokf.suites.pogema.lifelong import resume_sources
@@ -183,6 +187,13 @@ def evaluate(cfg: DictConfig) -> None:
         for key in ("scen", "map"):  # suite=movingai scen=... map=...
             if cfg.get(key):
                 suite[key] = cfg[key]
+        if action_model:
+            if suite.get("kind") != "lorr" and action_model != "four_connected":
+                raise ValueError(
+                    f"world.action_model={action_model}: turning robots run in suite=lorr2023"
+                )
+            if suite.get("kind") == "lorr":
+                suite["action_model"] = action_model
         name, loaded = open_policy(
             cfg.policy, execution, cfg.seed, cfg.device, cfg.sampling, cfg.zoo, planner
         )
@@ -210,8 +221,12 @@ def evaluate(cfg: DictConfig) -> None:
             cfg.out_dir,
         )
         return
+    if action_model not in (None, "four_connected"):
+        raise ValueError(f"world.action_model={action_model}: turning robots run in suite=lorr2023")
     if cfg.resume:
-        raise ValueError("resume reads back the episodes of lifelong suites (suite=pogema_lmapf_*)")
+        raise ValueError(
+            "resume reads back the episodes of lifelong suites (suite=pogema_lmapf_*, lorr2023)"
+        )
     if cfg.mode == "lifelong":
         from tokf.rollout.lifelong import evaluate_lifelong
 

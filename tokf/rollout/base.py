@@ -30,6 +30,10 @@ class BatchAxisPolicy:
     _single = False
     overridden: np.ndarray | None = None
     goals: np.ndarray
+    # Turning robots (world.action_model=turning): a policy that plans for them says so and
+    # reads ``orientations`` (``B x N``, or None for four-connected robots) in ``_act``.
+    plans_turning = False
+    orientations: np.ndarray | None = None
 
     def reset(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         goals = np.array(goals, dtype=np.int64)  # a copy: the caller may update its own
@@ -37,9 +41,25 @@ class BatchAxisPolicy:
         goals = goals[None] if self._single else goals
         self._reset(_batched(obstacles, goals.shape[0]), goals)
 
-    def act(self, positions: np.ndarray, goals: np.ndarray | None = None) -> np.ndarray:
+    def act(
+        self,
+        positions: np.ndarray,
+        goals: np.ndarray | None = None,
+        orientations: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The robots' actions: the world's five moves, or with ``orientations`` (turning
+        robots, :mod:`tokf.world.turning`) the turning actions F, R, C, W."""
         positions = np.asarray(positions, dtype=np.int64)
         positions = positions[None] if self._single else positions
+        if orientations is not None:
+            if not self.plans_turning:
+                raise ValueError(
+                    f"{getattr(self, 'name', type(self).__name__)} does not plan for turning "
+                    "robots (world.action_model=turning): use a planner with a PIBT execution"
+                )
+            orientations = np.asarray(orientations, dtype=np.int64)
+            orientations = orientations[None] if self._single else orientations
+        self.orientations = orientations
         if goals is not None:
             goals = np.array(goals, dtype=np.int64)  # a copy: the caller's array may change
             goals = goals[None] if self._single else goals

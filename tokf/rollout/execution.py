@@ -67,6 +67,7 @@ from tokf.rollout.repair import LocalRepair
 from tokf.world.fields import GoalFields
 from tokf.world.grid import ACTIONS, FAR, IDLE, UNREACHABLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
+from tokf.world.turning import turning_actions
 
 ACTION_SELECTIONS = ("argmax", "sample")
 STUCK_MEMORY = 4  # the cells a robot remembers to tell a loop (stuck_steps)
@@ -253,6 +254,7 @@ class ScoredPolicy(BatchAxisPolicy):
 
     execution: Execution = Execution()
     fields: GoalFields | None = None
+    plans_turning = True  # under a PIBT shield (:func:`tokf.world.turning.turning_actions`)
 
     def _prepare(self, obstacles: np.ndarray, goals: np.ndarray) -> None:
         """What the subclass computes once per episode (nothing by default)."""
@@ -296,6 +298,18 @@ class ScoredPolicy(BatchAxisPolicy):
             if execution.repair_after
             else None
         )
+
+    def warm_up(self, positions: np.ndarray) -> None:
+        """Search the distance fields the first steps read (each robot's cell, its neighbours
+        and theirs) now, before the first step: a floor's preprocessing, off the clock of the
+        steps. Changes no decision."""
+        if self.fields is None:
+            return
+        positions = np.asarray(positions, dtype=np.int64)
+        positions = positions[None] if positions.ndim == 2 else positions
+        around = positions[..., None, None, :] + ACTIONS[:, None] + ACTIONS  # B x N x 5 x 5 x 2
+        shape = (*positions.shape[:2], -1)
+        self.fields.at(around[..., 0].reshape(shape), around[..., 1].reshape(shape))
 
     def _retarget(self, positions: np.ndarray, goals: np.ndarray, changed: np.ndarray) -> None:
         if self.execution.shield == "pibt":
@@ -411,6 +425,11 @@ class ScoredPolicy(BatchAxisPolicy):
         if execution.hold_goal:
             scores = np.where(on_goal[..., None] & (np.arange(5) == IDLE), np.inf, scores)
         if execution.shield == "naive":
+            if self.orientations is not None:
+                raise ValueError(
+                    "turning robots need shield=pibt: the competition's simulator makes every "
+                    "robot wait on any conflict, so the planner must not leave one to a shield"
+                )
             self.overridden = None
             return scores.argmax(-1)
         valid = valid_targets(self.obstacles, positions)
@@ -441,4 +460,6 @@ class ScoredPolicy(BatchAxisPolicy):
         self.overridden = actions != rankings[..., 0]
         if self._repair is not None:
             self._repair.followed(actions, rankings)
+        if self.orientations is not None:  # turning robots: each move as a turning action
+            return turning_actions(positions, self.orientations, actions, rankings[..., 0])
         return actions

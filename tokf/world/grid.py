@@ -18,7 +18,7 @@ ACTIONS = np.array([[-1, 0], [0, -1], [1, 0], [0, 1], [0, 0]], dtype=np.int64)
 ACTION_NAMES = ("up", "left", "down", "right", "idle")
 IDLE = 4
 
-FREE_CHARS = frozenset(".GS")
+FREE_CHARS = frozenset(".GSE")  # E, S: the League of Robot Runners' emitters, service points
 BLOCKED_CHARS = frozenset("@OTW#")
 UNREACHABLE = -1
 FAR = 1 << 30  # a distance beyond any path: blocked, unreachable or off-map cells ranked last
@@ -125,7 +125,8 @@ class GridMap:
 
 
 def parse_rows(rows: list[str] | str, source: str = "<rows>", first_line: int = 1) -> np.ndarray:
-    """Parse ASCII rows (``.`` free; ``@``, ``T``, ``#``, ``O``, ``W`` blocked) into a map."""
+    """Parse ASCII rows (``.``, ``G``, ``S``, ``E`` free; ``@``, ``T``, ``#``, ``O``, ``W``
+    blocked) into a map."""
     if isinstance(rows, str):
         rows = rows.strip("\n").splitlines()
     rows = [row.rstrip("\r") for row in rows]

@@ -120,6 +120,17 @@ def read_scen(
 
     The map is ``map_path`` or, by default, the file the scenario names, beside the scenario.
     """
+    grid, starts, goals, map_path = read_scen_lines(scen_path, num_agents, map_path)
+    return Instance(grid, starts, goals, name=Path(scen_path).stem, map_file=str(map_path))
+
+
+def read_scen_lines(
+    scen_path: str | Path, num_agents: int | None = None, map_path: str | Path | None = None
+) -> tuple[GridMap, np.ndarray, np.ndarray, Path]:
+    """A ``.scen`` file's map and the starts and goals of its first ``num_agents`` lines (all
+    when None), ``(grid, starts, goals, map_path)``, read but not checked against the map: a
+    one-shot instance checks them as an :class:`Instance`, a lifelong task stream (where
+    cells repeat) with :func:`check_task_stream`."""
     scen_path = Path(scen_path)
     if not scen_path.is_file():
         raise FileNotFoundError(f"scenario file not found: {scen_path}")
@@ -164,9 +175,35 @@ def read_scen(
             f"{scen_path}: scenario says the map is {map_size[0]}x{map_size[1]} (HxW), "
             f"{map_path} is {grid.height}x{grid.width}"
         )
-    return Instance(
-        grid, np.array(starts), np.array(goals), name=scen_path.stem, map_file=str(map_path)
-    )
+    return grid, np.array(starts), np.array(goals), Path(map_path)
+
+
+def check_task_stream(
+    grid: GridMap, starts: np.ndarray, goals: np.ndarray, source: str = "tasks"
+) -> None:
+    """Raise :class:`InvalidInstanceError` naming the first problem of a lifelong task stream:
+    ``starts`` (``N x 2``) free, on the map and pairwise distinct; every goal (``M x 2``, cells
+    may repeat: a stream comes back to its stations) free and on the map. ``goals[j]`` is line
+    ``j + 2`` of a ``.scen`` file (its header is line 1)."""
+    for kind, cells in (("start", starts), ("goal", goals)):
+        rows, cols = np.asarray(cells, dtype=np.int64).reshape(-1, 2).T
+        off = (rows < 0) | (rows >= grid.height) | (cols < 0) | (cols >= grid.width)
+        bad = off.copy()
+        bad[~off] = grid.obstacles[rows[~off], cols[~off]]
+        if bad.any():
+            line = int(np.argmax(bad))
+            where = "off the map" if off[line] else "on an obstacle"
+            raise InvalidInstanceError(
+                f"{source}:{line + 2}: the {kind} (row {rows[line]}, col {cols[line]}) is {where}"
+            )
+    seen: dict[tuple[int, int], int] = {}
+    for agent, cell in enumerate(map(tuple, np.asarray(starts).tolist())):
+        if cell in seen:
+            raise InvalidInstanceError(
+                f"{source}:{agent + 2}: robots {seen[cell]} and {agent} share the start "
+                f"(row {cell[0]}, col {cell[1]})"
+            )
+        seen[cell] = agent
 
 
 def write_scen(instance: Instance, path: str | Path, map_name: str) -> None:

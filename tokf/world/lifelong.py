@@ -14,6 +14,8 @@ A :class:`TaskStream` gives each robot its goals, one after another, in one of t
 
 - **given sequences** (a scenario, POGEMA's ``targets_xy``): robot ``i`` has ``g_0, g_1, ...``,
   ``g_0`` first, cycled when exhausted, as POGEMA does with custom sequences;
+- **round robin** over a pool of task cells (the League of Robot Runners' ``roundrobin``):
+  robot ``k`` of ``n`` gets pool line ``(j * n + k) mod m`` as its ``j``-th goal;
 - **generated** from a seed: POGEMA's ``generate_new_target``: a uniform free cell of the
   robot's connected component other than its position, drawn from the robot's own stream.
   The streams are POGEMA's own (``default_rng(seed).integers(2**31 - 1, size=N)`` seeds a
@@ -49,10 +51,13 @@ class TaskStream:
         sequences: list[list[np.ndarray]] | None = None,
         obstacles: np.ndarray | None = None,
         seeds: Sequence[int] | None = None,
+        pool: np.ndarray | None = None,
     ) -> None:
-        # Use from_sequences or generated: exactly one of sequences / (obstacles, seeds).
+        # Use from_sequences, round_robin or generated: exactly one of sequences, pool or
+        # (obstacles, seeds).
         self.first_goals = np.asarray(first_goals, dtype=np.int64)
         self.sequences = sequences
+        self.pool = pool
         self.obstacles = obstacles
         self.seeds = None if seeds is None else [int(seed) for seed in seeds]
         self._components: list[dict[int, np.ndarray]] = []
@@ -81,6 +86,26 @@ class TaskStream:
         return cls(first.reshape(len(cases), -1, 2), sequences=cases)
 
     @classmethod
+    def round_robin(cls, pool: np.ndarray, num_agents: int, batch: int = 1) -> TaskStream:
+        """Goals dealt round robin from ``pool`` (``M x 2`` cells, in order): robot ``k`` of
+        ``num_agents`` gets line ``(j * num_agents + k) mod M`` as its ``j``-th goal, in every
+        one of ``batch`` cases (the League of Robot Runners' ``roundrobin`` assignment)."""
+        pool = np.asarray(pool, dtype=np.int64).reshape(-1, 2)
+        if len(pool) == 0:
+            raise ValueError("round_robin: the task pool is empty")
+        if num_agents < 1:
+            raise ValueError(f"round_robin: {num_agents} robots")
+        first = pool[np.arange(num_agents) % len(pool)]
+        return cls(np.broadcast_to(first, (batch, num_agents, 2)), pool=pool)
+
+    def task_index(self) -> np.ndarray:
+        """``B x N``: the pool line of every robot's current goal (round robin only)."""
+        if self.pool is None:
+            raise ValueError("task_index: the goals are not dealt from a pool")
+        num_agents = self.goals.shape[1]
+        return (self._index * num_agents + np.arange(num_agents)) % len(self.pool)
+
+    @classmethod
     def generated(
         cls, obstacles: np.ndarray, first_goals: np.ndarray, seed: int | Sequence[int] = 0
     ) -> TaskStream:
@@ -97,7 +122,7 @@ class TaskStream:
 
     @property
     def generative(self) -> bool:
-        return self.sequences is None
+        return self.sequences is None and self.pool is None
 
     def reset(self) -> np.ndarray:
         """Restart every robot's stream; ``B x N x 2``: the first goals (a copy)."""
@@ -133,6 +158,10 @@ class TaskStream:
         centralized planner that knows the tasks in advance (RHCR as the POGEMA benchmark runs
         it, reading POGEMA's ``global_lifelong_targets_xy``); a decentralized robot does not."""
         out = np.zeros((self.goals.shape[1], count, 2), dtype=np.int64)
+        if self.pool is not None:
+            num_agents = self.goals.shape[1]
+            later = self._index[case][:, None] + 1 + np.arange(count)
+            return self.pool[(later * num_agents + np.arange(num_agents)[:, None]) % len(self.pool)]
         for robot in range(self.goals.shape[1]):
             if not self.generative:
                 goals = self.sequences[case][robot]
@@ -149,6 +178,10 @@ class TaskStream:
         return out
 
     def _next(self, case: int, robot: int, position: np.ndarray) -> np.ndarray:
+        if self.pool is not None:
+            self._index[case, robot] += 1
+            line = (self._index[case, robot] * self.goals.shape[1] + robot) % len(self.pool)
+            return self.pool[line]
         if not self.generative:
             goals = self.sequences[case][robot]
             self._index[case, robot] = (self._index[case, robot] + 1) % len(goals)
