@@ -20,6 +20,7 @@ SUITES = (
     "onboard",
     "lifelong",
     "lifelong_scale",
+    "lorr",
 )
 
 

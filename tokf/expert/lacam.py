@@ -33,9 +33,9 @@ import numpy as np
 
 from tokf.expert.solution import Solution, SolverError, SolverTimeout
 from tokf.world.fields import GoalFields
-from tokf.world.grid import ACTIONS, FAR
+from tokf.world.grid import ACTIONS, FAR, distance_fields
 from tokf.world.instance import Instance
-from tokf.world.pibt import pibt_case, swap_guides
+from tokf.world.pibt import SwapGuide, pibt_case
 
 
 @dataclass
@@ -53,9 +53,39 @@ class _Node:
     cells: np.ndarray  # N flat cells r * W + c
     parent: _Node | None
     priorities: np.ndarray
-    order: list[int]
-    candidates: list[list[tuple[int, int]]]  # each agent's (action, cell), best first
+    order: np.ndarray  # the agents, decreasing priority
+    # Each agent's actions, best first, the first ``moves[i]`` of them valid: a node holds its
+    # candidates as N x 5 bytes, and LaCAM._candidates makes the lists when they are read
+    # (held as lists of tuples they were some 500 bytes an agent, 90% of the search's memory).
+    ranking: np.ndarray  # N x 5 int8
+    moves: np.ndarray  # N int8
     tree: deque = field(default_factory=lambda: deque([_Constraint()]))
+
+
+@dataclass(eq=False)
+class _TableSwapGuide(SwapGuide):
+    """The swap rule reading LaCAM's padded table (``N x (H + 2) x (W + 2)``), so that each goal
+    is searched once: its :class:`GoalFields` only gives the goals and is never read. Where
+    the goal cannot be reached the table reads ``FAR``, not the store's sentinel; the rule only
+    compares distances (and tests for 0), so its choices are the same."""
+
+    table: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        num_agents, rows, cols = self.table.shape
+        cells = np.arange(len(self.free))
+        # A map cell's flat index in its padded field, and each agent's field in the table.
+        self._padded = ((cells // self.width + 1) * cols + cells % self.width + 1).tolist()
+        self._base = (np.arange(num_agents) * rows * cols).tolist()
+        # ndarray.item on the flat table: the rule's lookups are scalar, and this is the
+        # fastest scalar read NumPy has.
+        self._distance = self.table.reshape(-1).item
+
+    def to_goal(self, agent: int, cell: int) -> int:
+        """The agent's distance to its goal from ``cell`` (a map cell; ``FAR`` where the goal
+        cannot be reached)."""
+        return self._distance(self._base[agent] + self._padded[cell])
 
 
 class LaCAM:
@@ -66,10 +96,11 @@ class LaCAM:
         self.height, self.width = obstacles.shape
         self.num_agents = instance.num_agents
         self.rng = np.random.default_rng(seed)
-        # One padded BFS field per agent: the five moves of any cell are plain lookups. The store
-        # reads every cell, so each goal is searched once, over the map, for these and for swap.
-        fields = GoalFields(obstacles[None], instance.goals[None])
-        self.distance = fields.fields(far=FAR, pad=1)[0]
+        # One padded BFS field per agent: the five moves of any cell are plain lookups. Searched
+        # by one BFS of every goal over the map, not read cell by cell from a GoalFields store:
+        # its reads of N x cells hold several int64 copies of that size at once (5.9 GB at
+        # 1,000 agents on 200 x 200, against this table's 160 MB).
+        self.distance = distance_fields(obstacles[None], instance.goals[None], pad=1, far=FAR)[0]
         starts = np.asarray(instance.starts, dtype=np.int64)
         goals = np.asarray(instance.goals, dtype=np.int64)
         agents = np.arange(self.num_agents)
@@ -80,9 +111,13 @@ class LaCAM:
         self.lower_bound = int(start_distance.sum())
         self.starts = starts[:, 0] * self.width + starts[:, 1]
         self.goals = goals[:, 0] * self.width + goals[:, 1]
+        self.offsets = ACTIONS[:, 0] * self.width + ACTIONS[:, 1]  # each action's flat step
         self.swap = None
         if swap:  # PIBT with swap as the configuration generator (LaCAM2's)
-            (self.swap,) = swap_guides(fields)
+            fields = GoalFields(obstacles[None], instance.goals[None])  # the goals, no search
+            self.swap = _TableSwapGuide(
+                (~obstacles).ravel().tolist(), fields, 0, table=self.distance
+            )
         self.expanded = 0  # high-level nodes created
         self.generated = 0  # configuration generator calls
 
@@ -95,37 +130,37 @@ class LaCAM:
         else:
             previous = parent.priorities
             priorities = np.where(on_goal, previous - np.floor(previous), previous + 1.0)
-        order = np.argsort(-priorities, kind="stable").tolist()
+        order = np.argsort(-priorities, kind="stable").astype(np.int32)
         self.expanded += 1
-        return _Node(cells, parent, priorities, order, self._candidates(cells))
-
-    def _candidates(self, cells: np.ndarray) -> list[list[tuple[int, int]]]:
         rows, cols = cells // self.width, cells % self.width
         target_rows = rows[:, None] + ACTIONS[:, 0]
         target_cols = cols[:, None] + ACTIONS[:, 1]
         agents = np.arange(self.num_agents)[:, None]
         distance = self.distance[agents, target_rows + 1, target_cols + 1]
-        # Ties in a random order (< 1 apart, so distances still decide first).
+        # Ties in a random order (< 1 apart, so distances still decide first); invalid moves
+        # (FAR) rank after every valid one.
         keys = distance + 0.5 * self.rng.random(distance.shape)
-        ranking = np.argsort(keys, axis=1, kind="stable")
-        valid = np.take_along_axis(distance < FAR, ranking, 1).tolist()
-        target = np.take_along_axis(target_rows * self.width + target_cols, ranking, 1).tolist()
+        ranking = np.argsort(keys, axis=1, kind="stable").astype(np.int8)
+        moves = (distance < FAR).sum(1).astype(np.int8)
+        return _Node(cells, parent, priorities, order, ranking, moves)
+
+    def _candidates(self, node: _Node) -> list[list[tuple[int, int]]]:
+        """Each agent's valid (action, cell) pairs at ``node``, best first."""
+        target = (node.cells[:, None] + self.offsets[node.ranking]).tolist()
         return [
-            [(action, cell) for action, cell, ok in zip(actions, targets, oks) if ok]
-            for actions, targets, oks in zip(ranking.tolist(), target, valid)
+            list(zip(actions[:count], targets[:count]))
+            for actions, targets, count in zip(node.ranking.tolist(), target, node.moves.tolist())
         ]
 
     def _successor(self, node: _Node, constraint: _Constraint) -> np.ndarray | None:
         """PIBT from ``node`` with the constrained agents held to their cells (None: it can't)."""
-        candidates = node.candidates
+        candidates = self._candidates(node)
+        order = node.order.tolist()
         if constraint.who:
-            candidates = list(candidates)
             for agent, cell in zip(constraint.who, constraint.where):
                 candidates[agent] = [pair for pair in candidates[agent] if pair[1] == cell]
             fixed = set(constraint.who)
-            order = list(constraint.who) + [a for a in node.order if a not in fixed]
-        else:
-            order = node.order
+            order = list(constraint.who) + [a for a in order if a not in fixed]
         self.generated += 1
         actions = pibt_case(candidates, node.cells.tolist(), order, swap=self.swap)
         for agent in constraint.who:
@@ -139,8 +174,9 @@ class LaCAM:
         depth = len(constraint.who)
         if depth == self.num_agents:
             return
-        agent = node.order[depth]
-        cells = [cell for _, cell in node.candidates[agent]]
+        agent = int(node.order[depth])
+        actions = node.ranking[agent, : node.moves[agent]]
+        cells = (node.cells[agent] + self.offsets[actions]).tolist()
         for index in self.rng.permutation(len(cells)).tolist():
             node.tree.append(
                 _Constraint(constraint.who + (agent,), constraint.where + (cells[index],))

@@ -265,3 +265,54 @@ def replay_output(problem: LorrProblem, output: dict | str | Path) -> dict:
         errands += int(done.sum())
         assigned += done
     return {"steps": steps, "errands": errands, "invalid_steps": invalid}
+
+
+def random_problem(
+    obstacles: np.ndarray, team_size: int, num_tasks: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct start cells and a task pool drawn uniformly from the largest free component of
+    a floor, as the competition's generator draws them: ``(starts, pool)``, ``(row, col)``
+    cells. For choosing settings on task streams other than the benchmark's own."""
+    from tokf.world.grid import largest_component
+
+    cells = np.argwhere(largest_component(np.asarray(obstacles, dtype=bool)))
+    if team_size > len(cells):
+        raise InvalidInstanceError(
+            f"random_problem: {team_size} robots for {len(cells)} cells of the largest component"
+        )
+    starts = cells[rng.choice(len(cells), team_size, replace=False)]
+    return starts, cells[rng.integers(len(cells), size=num_tasks)]
+
+
+def write_problem(
+    folder: str | Path,
+    name: str,
+    map_file: str | Path,
+    width: int,
+    starts: np.ndarray,
+    pool: np.ndarray,
+) -> Path:
+    """Write a problem in the competition's format: ``<name>.json`` beside ``<name>.agents``
+    and ``<name>.tasks`` in ``folder``, naming ``map_file`` (relative to ``folder`` where it
+    can be); returns the JSON's path."""
+    import os
+
+    from tokf.io import atomic_write_text
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for suffix, cells in (("agents", starts), ("tasks", pool)):
+        linear = np.asarray(cells)[:, 0] * width + np.asarray(cells)[:, 1]
+        text = f"{len(linear)}\n" + "".join(f"{cell}\n" for cell in linear.tolist())
+        atomic_write_text(folder / f"{name}.{suffix}", text)
+    spec = {
+        "mapFile": os.path.relpath(Path(map_file).resolve(), folder.resolve()),
+        "agentFile": f"{name}.agents",
+        "teamSize": len(starts),
+        "taskFile": f"{name}.tasks",
+        "numTasksReveal": 1,
+        "taskAssignmentStrategy": "roundrobin",
+    }
+    path = folder / f"{name}.json"
+    atomic_write_text(path, json.dumps(spec, indent=4) + "\n")
+    return path
