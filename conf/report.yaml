@@ -16,6 +16,7 @@ seeds_csv: docs/data/seeds_per_run.csv        # the seeds study's per-run rows (
 comm_dir: docs/data                           # the communication studies' <study>_per_run.csv (sweeps/comm_*.yaml)
 headline_csv: docs/data/headline.csv          # the headline results: a row per measured number
 headline_suites_csv: docs/data/headline_suites.csv  # what each suite of headline_csv is
+lorr_csv: docs/data/lorr2023.csv              # the League of Robot Runners' rows (suite=lorr2023 runs join them)
 docs_dir: null                 # docs: write <docs_dir>/results.md too (the page the README links)
 readme: README.md              # with docs_dir: its generated block gets the summary table
 out_dir: outputs/report

@@ -313,6 +313,7 @@ def report(cfg: DictConfig) -> None:
         headline_suites_csv=cfg.headline_suites_csv,
         docs_dir=cfg.docs_dir,
         readme=cfg.readme,
+        lorr_csv=cfg.lorr_csv,
     )
     log.info("report written: %s", readme)
 

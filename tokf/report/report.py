@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from tokf.io import atomic_write_text
-from tokf.report import communication, figures, learning, results
+from tokf.report import communication, figures, learning, lorr, results
 from tokf.report.claims import claim_lines, seed_lines, verdict
 from tokf.report.headline import fill_block, headline_markdown, summary_markdown
 from tokf.report.tables import frame_markdown, rows_not_in, table_files
@@ -64,6 +64,7 @@ class Inputs:
     comm_dir: Path | None = None  # the communication studies' committed <study>_per_run.csv
     headline_csv: Path | None = None
     headline_suites_csv: Path | None = None
+    lorr_csv: Path | None = None  # the League of Robot Runners' committed rows
     _evaluations: dict[str, pd.DataFrame] = field(default_factory=dict, repr=False)
 
     def committed_runs(self, study: CommunicationStudy) -> Path | None:
@@ -127,8 +128,8 @@ def case_labels(cases: pd.DataFrame) -> dict[str, str]:
 
 def results_page(inputs: Inputs) -> str | None:
     """The headline results page (``results.md``, ``docs/results.md``): the headline tables,
-    the seeds study and the communication study, from committed data files only, so the page
-    is the same on every machine that has them."""
+    the seeds study, the communication studies and the League of Robot Runners' table, from
+    committed data files only, so the page is the same on every machine that has them."""
     if inputs.headline_csv is None or not Path(inputs.headline_csv).is_file():
         return None
     seeds = seeds_section_of(pd.DataFrame(), [], inputs.seeds_csv)
@@ -139,6 +140,9 @@ def results_page(inputs: Inputs) -> str | None:
     studies = [(section, study) for section, study in studies if section is not None]
     committed = [inputs.headline_csv] + [inputs.seeds_csv] * bool(seeds)
     committed += [inputs.committed_runs(study) for _, study in studies]
+    lorr_text = lorr.lorr_markdown(lorr.committed_rows(inputs.lorr_csv), level=2)
+    if lorr_text is not None:
+        committed.append(inputs.lorr_csv)
     names = [f"`{path}`" for path in committed]
     data = names[-1] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
     return (
@@ -149,6 +153,7 @@ def results_page(inputs: Inputs) -> str | None:
         + headline_markdown(inputs.headline_csv, inputs.headline_suites_csv, level=2)
         + ("\n" + seeds.text if seeds else "")
         + "".join("\n" + section.text for section, _ in studies)
+        + ("\n" + lorr_text if lorr_text else "")
     )
 
 
@@ -974,6 +979,13 @@ def lifelong_section(inputs: Inputs) -> Section | None:
     )
 
 
+def lorr_section(inputs: Inputs) -> Section | None:
+    """The League of Robot Runners 2023 suite (:mod:`tokf.report.lorr`): the runs under
+    ``eval_dir`` with the committed rows."""
+    text = lorr.lorr_markdown(lorr.merged_rows(inputs.eval_dir, inputs.lorr_csv), level=2)
+    return None if text is None else Section(text)
+
+
 def pogema_selection_section(inputs: Inputs) -> Section | None:
     """Execution settings tried on POGEMA's held-out seed-1 episodes
     (``sweeps/pogema_select.yaml``)."""
@@ -1057,6 +1069,7 @@ SECTIONS: list[tuple[Callable[[Inputs], Section | None], str | None]] = [
     (dense_section, None),
     (pogema_section, None),
     (lifelong_section, None),
+    (lorr_section, None),
     (pogema_selection_section, None),
     (differences_section, None),
     (animation_section, None),
@@ -1089,6 +1102,7 @@ def build_report(
     headline_suites_csv: str | Path | None = None,
     docs_dir: str | Path | None = None,
     readme: str | Path | None = None,
+    lorr_csv: str | Path | None = None,
 ) -> Path:
     """Write every figure and table that the finished runs allow, and the report's README.
 
@@ -1115,7 +1129,13 @@ def build_report(
         comm_dir=None if comm_dir is None else Path(comm_dir),
         headline_csv=None if headline_csv is None else Path(headline_csv),
         headline_suites_csv=None if headline_suites_csv is None else Path(headline_suites_csv),
+        lorr_csv=None if lorr_csv is None else Path(lorr_csv),
     )
+    if docs_dir is not None and lorr_csv is not None:
+        # the League of Robot Runners' runs join the committed rows the pages are made from
+        rows = lorr.merged_rows(eval_dir, lorr_csv)
+        if not rows.empty:
+            lorr.write_rows(rows, lorr_csv)
     sections: list[str] = []
     missing: list[str] = []
     for make, absent in SECTIONS:

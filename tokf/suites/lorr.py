@@ -254,9 +254,15 @@ def run_problem(
 
 
 def instance_row(
-    problem: LorrProblem, run: LorrRun, spec: LorrSuite, best_known: int | None, policy: str
+    problem: LorrProblem,
+    run: LorrRun,
+    spec: LorrSuite,
+    best_known: int | None,
+    full_time: bool,
+    policy: str,
 ) -> dict:
-    """The ``results.csv`` row of one instance's run."""
+    """The ``results.csv`` row of one instance's run; the ratio to ``best_known`` only for a
+    run of the whole simulation time (``full_time``)."""
     steps = len(run.executed)
     seconds = run.step_seconds
     return {
@@ -270,7 +276,7 @@ def instance_row(
         "errands": run.errands,
         "throughput": round(run.errands / steps, 6),
         "best_known": "" if best_known is None else best_known,
-        "best_known_ratio": "" if best_known is None else round(run.errands / best_known, 4),
+        "best_known_ratio": round(run.errands / best_known, 4) if best_known and full_time else "",
         "step_time_median_s": round(float(np.median(seconds)), 6),
         "step_time_p99_s": round(float(np.percentile(seconds, 99)), 6),
         "step_time_max_s": round(float(seconds.max()), 6),
@@ -325,8 +331,8 @@ def evaluate_lorr(
         resident_memory_mb(reset_peak=True)
         run = run_problem(loaded, problem, steps, spec.action_model, spec.step_time_limit, progress)
         # the best-known score holds for the whole simulation time only
-        best = spec.best_known.get(name) if steps == times.get(name) else None
-        row = instance_row(problem, run, spec, best, str(policy))
+        full_time = steps == times.get(name)
+        row = instance_row(problem, run, spec, spec.best_known.get(name), full_time, str(policy))
         row["peak_rss_mb"] = round(resident_memory_mb(peak=True), 1)
         row.update(constants)
         document = output_document(
@@ -356,6 +362,7 @@ def evaluate_lorr(
         atomic_write_text(records_dir / f"{problem.name}.rollout.json", json.dumps(rollout))
         record = {"identity": {**identity, "steps": steps}, "row": row}
         atomic_write_text(record_file, json.dumps(record, indent=1))  # last: the instance is done
+        write_suite_files(out_dir, spec, problems, policy)  # what is finished so far
         log.info(
             "%s: %d errands (%s of the best known), p99 step %.3f s, %d over the limit",
             name,

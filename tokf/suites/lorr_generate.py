@@ -2,7 +2,8 @@
 starts and task pools drawn at random (seeded), for choosing settings on task streams other than
 the benchmark's (``docs/selection.md``), or for a floor of one's own.
 
-    python -m tokf.suites.lorr_generate --map ../shared/lorr/2023-main-round/random.domain/maps/random-32-32-20.map \\
+    python -m tokf.suites.lorr_generate \\
+        --map ../shared/lorr/2023-main-round/random.domain/maps/random-32-32-20.map \\
         --robots 400 --tasks 80000 --seeds 1 2 3 --out outputs/lorr/generated
 
 writes ``<map>-<robots>-s<seed>.json`` (with its ``.agents`` and ``.tasks``) per seed; run them
