@@ -85,3 +85,36 @@ def test_random_instances_valid_and_deterministic(num_agents):
     assert [p.tolist() for p in again.paths] == [p.tolist() for p in solution.paths]
     if num_agents == 10:
         assert solution.sum_of_costs >= solve(instance, "cbs").sum_of_costs
+
+
+def test_swap_reads_lacams_own_table_as_the_store_would():
+    # LaCAM's swap guide reads its padded table (each goal searched once): on every free cell,
+    # an agent's distance is the store's guide's, and where the goal cannot be reached (the
+    # cells cut off on the right) both read a distance larger than any on the map.
+    from tokf.expert.lacam import LaCAM
+    from tokf.world.fields import GoalFields
+    from tokf.world.pibt import swap_guides
+
+    instance = make("....@.\n.@..@.\n.....@\n..@.@.", [(0, 0), (3, 3)], [(2, 3), (0, 1)])
+    obstacles = instance.grid.obstacles
+    guide = LaCAM(instance, swap=True).swap
+    (store,) = swap_guides(GoalFields(obstacles[None], instance.goals[None]))
+    assert guide.goals == store.goals and guide.free == store.free
+    for agent in range(instance.num_agents):
+        for cell in np.flatnonzero(~obstacles.ravel()).tolist():
+            ours, theirs = guide.to_goal(agent, cell), store.to_goal(agent, cell)
+            assert ours == theirs or min(ours, theirs) > obstacles.size
+    assert guide.to_goal(0, 5) > obstacles.size  # (0, 5): off the goal's component
+
+
+@pytest.mark.parametrize(("swap", "expected"), [(False, (1676, 171, 533)), (True, (1423, 76, 75))])
+def test_maze_plan_pinned(swap, expected):
+    # Sum of costs, configurations and PIBT calls of a maze instance that needs constraints,
+    # as LaCAM found them before its nodes held their candidates as rankings and its table
+    # came from one BFS: how the search holds its data must not change a move.
+    rng = np.random.default_rng(32)
+    instance = sample_instance(GridMap.maze(20, 20, 0.3, rng), 32, rng)
+    solution = solve_lacam(instance, swap=swap, time_limit=None)
+    assert_valid_plan(instance, solution)
+    found = (solution.sum_of_costs, solution.high_level_nodes, solution.low_level_expansions)
+    assert found == expected

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass, field
+from itertools import compress
 
 import numpy as np
 
@@ -113,7 +114,7 @@ def pibt_moves(
     try:
         for case in range(batch):
             candidates = [
-                [(int(a), int(c)) for a, c, ok in zip(ranks, cells, oks) if ok]
+                list(compress(zip(ranks, cells), oks))  # the valid moves, in ranked order
                 for ranks, cells, oks in zip(
                     rankings[case].tolist(), cell[case].tolist(), valid_ranked[case].tolist()
                 )
