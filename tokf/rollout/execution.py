@@ -33,7 +33,9 @@ way to word it. The settings:
   log-probability, so staying must be ``e^w`` times likelier than a step closer to rank above
   it, a step away ``e^(2w)`` times. 0: the scores alone; large: the distances rank and the
   policy breaks their ties. The robot's own distance field, as the
-  cost-to-go channel reads it: the decision stays decentralized.
+  cost-to-go channel reads it: the decision stays decentralized. A turning robot's distance is
+  its steps home over (cell, orientation) states, turns included
+  (:meth:`ScoredPolicy._turning_costs`).
 - ``repair_after`` (n > 0, ``pibt``): a robot whose distance to its goal has not reached a new
   low for n steps and the robots within a few cells of it plan their next steps together by
   windowed PBS (the map's other robots ignored) and follow that plan under PIBT
@@ -67,7 +69,13 @@ from tokf.rollout.repair import LocalRepair
 from tokf.world.fields import GoalFields
 from tokf.world.grid import ACTIONS, FAR, IDLE, UNREACHABLE, valid_targets
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
-from tokf.world.turning import turning_actions
+from tokf.world.turning import (
+    HEADING_MOVES,
+    MOVE_HEADINGS,
+    turning_actions,
+    turning_distances,
+    turns_between,
+)
 
 ACTION_SELECTIONS = ("argmax", "sample")
 STUCK_MEMORY = 4  # the cells a robot remembers to tell a loop (stuck_steps)
@@ -360,10 +368,31 @@ class ScoredPolicy(BatchAxisPolicy):
         target = positions[..., None, :] + ACTIONS
         return self.fields.at(target[..., 0], target[..., 1], far=far)
 
+    def _turning_costs(self, positions: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        """``B x N x 5``: each move's steps to the goal for a turning robot, over (cell,
+        orientation) states: the turns to face the move, the step, and the turning distance
+        from the cell it enters facing that way (:func:`tokf.world.turning.turning_distances`);
+        staying is one step plus the turning distance from where it stands as it faces. From
+        the moves' BFS distances ``distance``; ``FAR`` stays ``FAR``."""
+        orientations = self.orientations
+        targets = positions[..., None, :] + ACTIONS  # B x N x 5 x 2: the cells moved into
+        around = targets[..., None, :] + ACTIONS[HEADING_MOVES]  # and their four neighbours
+        around_distance = self.fields.at(around[..., 0], around[..., 1], far=FAR)
+        headings = np.append(MOVE_HEADINGS, 0)  # the way each move faces (staying: unused)
+        facing = np.where(np.arange(5) == IDLE, orientations[..., None], headings)
+        onward = turning_distances(distance, around_distance, facing[..., None])[..., 0]
+        turns = turns_between(orientations[..., None], facing)
+        costs = turns + 1 + onward
+        return np.where(distance >= FAR, FAR, costs)
+
     def _distance_biased(self, scores: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """``B x N x 5``: the scores' log-softmax minus ``distance_weight`` times each move's
-        BFS distance to the robot's goal (moves off the map or into obstacles far off)."""
+        BFS distance to the robot's goal (moves off the map or into obstacles far off); for
+        turning robots its steps to the goal over (cell, orientation) states
+        (:meth:`_turning_costs`)."""
         distance = self._move_distances(positions, far=FAR)
+        if self.orientations is not None:  # a turning robot's steps home include its turns
+            distance = self._turning_costs(positions, distance)
         shifted = scores - scores.max(-1, keepdims=True)
         log_probs = shifted - np.log(np.exp(shifted).sum(-1, keepdims=True))
         return log_probs - self.execution.distance_weight * distance

@@ -10,7 +10,6 @@ import numpy as np
 
 from tokf.rollout.execution import Execution, ScoredPolicy
 from tokf.world.grid import ACTIONS, FAR, IDLE
-from tokf.world.turning import HEADING_MOVES, MOVE_HEADINGS, turning_distances, turns_between
 
 
 class PibtPolicy(ScoredPolicy):
@@ -28,21 +27,10 @@ class PibtPolicy(ScoredPolicy):
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         num_agents = positions.shape[1]
         distance = self._move_distances(positions, far=FAR)
-        if self.orientations is not None:
-            distance = self._turning_costs(positions, distance)
         ties = np.stack([rng.random((num_agents, len(ACTIONS))) for rng in self._rngs])
-        return -(distance + 0.5 * ties)
-
-    def _turning_costs(self, positions: np.ndarray, distance: np.ndarray) -> np.ndarray:
-        """``B x N x 5``: each move's steps to the goal for a turning robot (class docstring),
-        from the moves' BFS distances ``distance``; ``FAR`` stays ``FAR``."""
-        orientations = self.orientations
-        targets = positions[..., None, :] + ACTIONS  # B x N x 5 x 2: the cells moved into
-        around = targets[..., None, :] + ACTIONS[HEADING_MOVES]  # and their four neighbours
-        around_distance = self.fields.at(around[..., 0], around[..., 1], far=FAR)
-        headings = np.append(MOVE_HEADINGS, 0)  # the way each move faces (staying: unused)
-        facing = np.where(np.arange(5) == IDLE, orientations[..., None], headings)
-        onward = turning_distances(distance, around_distance, facing[..., None])[..., 0]
-        turns = turns_between(orientations[..., None], facing)
-        costs = turns + 1 + onward
-        return np.where(distance >= FAR, FAR, costs)
+        if self.orientations is None:
+            return -(distance + 0.5 * ties)
+        # Turning: the steps home first; among equal ones the move whose cell is closer (a
+        # step home before a wait: a turn can be taken later at no cost), then at random.
+        closer = np.clip(distance - distance[..., IDLE, None], -1, 1) + 1  # 0, 1 or 2
+        return -(self._turning_costs(positions, distance) + 0.25 * closer + 0.2 * ties)
