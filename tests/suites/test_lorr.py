@@ -261,3 +261,25 @@ def test_suite_smoke_on_i04(tmp_path):
         f"out_dir={tmp_path / 'none'}",
     )
     assert result.returncode == 2 and "no instance ['I-99']" in result.stderr
+
+
+@pytest.mark.parametrize("execution", ["pibt_distance", "pibt_give_way_make_way_until_goal"])
+def test_a_learned_planner_drives_turning_robots(tmp_path, execution):
+    from tokf.rollout.policy import load_policy
+    from tokf.suites.lorr import run_problem
+
+    problem = read_problem(write_problem(tmp_path))
+    run = run_problem(load_policy("tokf_sage_k3_ctg_mixed", execution), problem, 40)
+    assert run.invalid_steps == 0 and run.errands > 0
+    document = {"actionModel": "MAPF_T", "actualPaths": [
+        ",".join("FRCW"[a] for a in robot) for robot in run.executed.T]}
+    assert replay_output(problem, document)["errands"] == run.errands
+
+
+def test_a_naive_shield_cannot_drive_turning_robots(tmp_path):
+    from tokf.rollout.policy import load_policy
+    from tokf.suites.lorr import run_problem
+
+    problem = read_problem(write_problem(tmp_path))
+    with pytest.raises(ValueError, match="turning robots need shield=pibt"):
+        run_problem(load_policy("tokf_sage_k3_ctg_mixed", "paper"), problem, 2)
