@@ -283,3 +283,15 @@ def test_a_naive_shield_cannot_drive_turning_robots(tmp_path):
     problem = read_problem(write_problem(tmp_path))
     with pytest.raises(ValueError, match="turning robots need shield=pibt"):
         run_problem(load_policy("tokf_sage_k3_ctg_mixed", "paper"), problem, 2)
+
+
+def test_four_connected_runs_as_tokfs_lifelong_world(tmp_path):
+    from tokf.rollout.lifelong import lifelong_rollout
+    from tokf.rollout.pibt import PibtPolicy
+    from tokf.suites.lorr import run_problem
+
+    problem = read_problem(write_problem(tmp_path))
+    run = run_problem(PibtPolicy(), problem, 50, "four_connected", None)
+    tasks = TaskStream.round_robin(problem.pool, problem.team_size)
+    outcome = lifelong_rollout(PibtPolicy(), problem.obstacles, problem.starts[None], tasks, 50)[0]
+    assert run.errands == int(outcome.goals_reached.sum()) > 0
