@@ -15,6 +15,7 @@ from support import REPO, run
 from tokf.world import InvalidInstanceError
 from tokf.world.lifelong import TaskStream
 from tokf.world.lorr import read_problem, replay_output
+from tokf.world.paths import check_turning_actions
 
 ROUND = REPO.parent / "shared" / "lorr" / "2023-main-round"
 FLOOR = [
@@ -271,6 +272,7 @@ def test_a_learned_planner_drives_turning_robots(tmp_path, execution):
     problem = read_problem(write_problem(tmp_path))
     run = run_problem(load_policy("tokf_sage_k3_ctg_mixed", execution), problem, 40)
     assert run.invalid_steps == 0 and run.errands > 0
+    assert check_turning_actions(problem.obstacles, problem.starts, run.executed) == []
     document = {"actionModel": "MAPF_T", "actualPaths": [
         ",".join("FRCW"[a] for a in robot) for robot in run.executed.T]}
     assert replay_output(problem, document)["errands"] == run.errands

@@ -181,6 +181,17 @@ def test_pibt_drives_turning_robots_validly_and_home():
     assert reached > 40  # every robot finishes tasks, turning as it goes
 
 
+def test_the_plan_checker_names_each_broken_rule():
+    from tokf.world.paths import check_turning_actions
+
+    starts = np.array([[1, 0], [1, 3]])  # facing east, towards each other
+    plan = np.array([[FORWARD, CLOCKWISE], [FORWARD, CLOCKWISE], [FORWARD, FORWARD]])
+    # robot 1 turns south, then west; robot 0 moves on: at the third step the two swap cells
+    problems = check_turning_actions(OPEN, starts, plan)
+    assert problems == ["step 2->3: agents 0 and 1 swap (1, 2) and (1, 3)"]
+    assert check_turning_actions(OPEN, starts, plan[:2]) == []
+
+
 def test_a_policy_without_turning_says_so():
     from tokf.rollout.orca import OrcaPolicy
 

@@ -1,4 +1,5 @@
-"""Joint plans and rollouts as lists of per-agent paths (SPEC §6), and their validity check."""
+"""Joint plans and rollouts as lists of per-agent paths (SPEC §6), and their validity check;
+turning robots' plans of actions too (:func:`check_turning_actions`)."""
 
 from __future__ import annotations
 
@@ -84,4 +85,23 @@ def check_paths(
         ]
     if len(joint) == 1:
         problems += [f"step 0: {p}" for p in joint_move_conflicts(obstacles, joint[0], joint[0])]
+    return problems
+
+
+def check_turning_actions(
+    obstacles: np.ndarray, starts: np.ndarray, actions: np.ndarray
+) -> list[str]:
+    """Every violation of the turning robots' rules (:mod:`tokf.world.turning`) in a joint
+    plan of turning actions (``T x N``: F, R, C, W codes) from ``starts`` (``N x 2``), every
+    robot facing east at the start (empty list: valid). Each step is judged by the loop-based
+    referee, :func:`tokf.world.turning.turning_conflicts`."""
+    from tokf.world.turning import turning_conflicts, turning_step
+
+    positions = np.asarray(starts, dtype=np.int64)
+    orientations = np.zeros(len(positions), dtype=np.int64)
+    problems = []
+    for t, step in enumerate(np.asarray(actions, dtype=np.int64)):
+        broken = turning_conflicts(obstacles, positions, orientations, step)
+        problems += [f"step {t}->{t + 1}: {problem}" for problem in broken]
+        positions, orientations = turning_step(positions, orientations, step)
     return problems
