@@ -126,6 +126,7 @@ def test_committed_results_page_is_generated_from_the_committed_data(tmp_path, m
         comm_dir="docs/data",
         headline_csv="docs/data/headline.csv",
         headline_suites_csv="docs/data/headline_suites.csv",
+        lorr_csv="docs/data/lorr2023.csv",
     )
     assert "## Communication at density" in (tmp_path / "report" / "results.md").read_text()
     assert (tmp_path / "report" / "results.md").read_text() == (
