@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from tokf.world import InvalidInstanceError, check_paths
+from tokf.world import check_paths
 from tokf.world.instance import check_task_stream, read_scen_lines
-from tokf.world.lifelong import TaskStream, component_labels, throughput
+from tokf.world.lifelong import TaskStream, throughput
 from tokf.world.simulator import Simulator
 
 RESULT_COLUMNS = (
@@ -175,7 +175,6 @@ def cases_from_scen_tasks(pattern: str, num_agents: int) -> list[LifelongCase]:
             )
         # A task stream comes back to its cells: only the robots' starts must be distinct.
         check_task_stream(grid, starts[:num_agents], goals, source=str(path))
-        check_reachable(grid, starts[:num_agents], goals, num_agents, str(path))
         sequences = [goals[robot::num_agents] for robot in range(num_agents)]
         cases.append(
             LifelongCase(
@@ -189,22 +188,6 @@ def cases_from_scen_tasks(pattern: str, num_agents: int) -> list[LifelongCase]:
             )
         )
     return cases
-
-
-def check_reachable(
-    grid, starts: np.ndarray, goals: np.ndarray, num_agents: int, source: str
-) -> None:
-    """Every goal of robot ``i`` (lines ``i, i + N, ...``) in the component of its start."""
-    labels = component_labels(grid.obstacles)
-    robot = np.arange(len(goals)) % num_agents
-    start_label = labels[starts[robot, 0], starts[robot, 1]]
-    apart = labels[goals[:, 0], goals[:, 1]] != start_label
-    if apart.any():
-        line = int(np.argmax(apart))
-        raise InvalidInstanceError(
-            f"{source}:{line + 2}: robot {robot[line]}'s goal (row {goals[line, 0]}, col "
-            f"{goals[line, 1]}) is unreachable from its start"
-        )
 
 
 def load_lifelong_cases(instances: str, num_agents: int | None = None) -> list[LifelongCase]:

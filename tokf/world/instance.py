@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from tokf.io import atomic_write_text
-from tokf.world.grid import UNREACHABLE, GridMap
+from tokf.world.grid import UNREACHABLE, GridMap, component_labels
 
 
 class InvalidInstanceError(ValueError):
@@ -183,8 +183,9 @@ def check_task_stream(
 ) -> None:
     """Raise :class:`InvalidInstanceError` naming the first problem of a lifelong task stream:
     ``starts`` (``N x 2``) free, on the map and pairwise distinct; every goal (``M x 2``, cells
-    may repeat: a stream comes back to its stations) free and on the map. ``goals[j]`` is line
-    ``j + 2`` of a ``.scen`` file (its header is line 1)."""
+    may repeat: a stream comes back to its stations) free, on the map and reachable from the
+    start of the robot it is dealt to (goal ``j`` goes to robot ``j mod N``). ``goals[j]`` is
+    line ``j + 2`` of a ``.scen`` file (its header is line 1)."""
     for kind, cells in (("start", starts), ("goal", goals)):
         rows, cols = np.asarray(cells, dtype=np.int64).reshape(-1, 2).T
         off = (rows < 0) | (rows >= grid.height) | (cols < 0) | (cols >= grid.width)
@@ -204,6 +205,16 @@ def check_task_stream(
                 f"(row {cell[0]}, col {cell[1]})"
             )
         seen[cell] = agent
+    starts, goals = np.asarray(starts).reshape(-1, 2), np.asarray(goals).reshape(-1, 2)
+    labels = component_labels(grid.obstacles)
+    robot = np.arange(len(goals)) % len(starts)
+    apart = labels[goals[:, 0], goals[:, 1]] != labels[starts[robot, 0], starts[robot, 1]]
+    if apart.any():
+        line = int(np.argmax(apart))
+        raise InvalidInstanceError(
+            f"{source}:{line + 2}: robot {robot[line]}'s goal (row {goals[line, 0]}, col "
+            f"{goals[line, 1]}) is unreachable from its start"
+        )
 
 
 def write_scen(instance: Instance, path: str | Path, map_name: str) -> None:
