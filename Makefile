@@ -5,7 +5,7 @@ PYTHON ?= python3
 BIN := $(VENV)/bin
 SHARED ?= ../shared
 
-.PHONY: install pogema demo reproduce test lint bench docs gpu-check clean-outputs
+.PHONY: install pogema browser demo reproduce test lint bench docs gpu-check clean-outputs
 
 $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -27,7 +27,7 @@ pogema: install
 # table, Figs 5-6, learning vs no learning, an animation of the best planner at 40 robots;
 # then lifelong (a robot on its goal gets the next): the best model under plain PIBT with its
 # ranking biased by distance (pibt_distance, the lifelong execution) and PIBT itself under the
-# same execution on the 40-robot maps, 128 steps, and an animation.
+# same execution on the 40-robot maps, 128 steps, an animation and a replay page (tokf-view).
 BEST := tokf_sage_k3_ctg_mixed
 LIFELONG := mode=lifelong instances=outputs/data/demo/agents_040 max_steps=128 tasks.seed=0
 demo: install
@@ -42,6 +42,8 @@ demo: install
 		out_dir=outputs/eval/demo-lifelong/agents_040/pibt-pibt_distance
 	$(BIN)/tokf-animate eval_dir=outputs/eval/demo-lifelong/agents_040/$(BEST)-pibt_distance \
 		out_file=outputs/report/lifelong.gif
+	$(BIN)/tokf-view outputs/eval/demo-lifelong/agents_040/$(BEST)-pibt_distance \
+		out_file=outputs/report/lifelong.html
 	$(BIN)/tokf-report agents_data=demo
 
 # The whole reproduction, training included: EXPERIMENT=cpu (hours on 2 cores) or paper (GPU:
@@ -72,10 +74,19 @@ reproduce: install
 lint: install
 	$(BIN)/ruff check tokf tests
 
-test: lint pogema
+# tokf-view's browser test drives Debian's headless Chromium (skipped, with its reason, without).
+browser:
+	@command -v chromium >/dev/null && command -v chromedriver >/dev/null || { \
+		echo "installing chromium and chromium-driver (apt-get) for tokf-view's browser test"; \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+			chromium chromium-driver >/dev/null) || \
+		echo "could not install chromium: tokf-view's browser test will be skipped"; }
+
+test: lint pogema browser
 	$(BIN)/python -m pytest
 
-# docs/results.md (and the README's summary table) from the results committed under docs/data/.
+# docs/results.md, its pages under docs/results/ and the README's summary table from the data
+# committed under docs/data/ (runs found under outputs/ join it first: LoRR, Fig 5, dense crowds).
 docs: install
 	$(BIN)/tokf-report docs_dir=docs
 

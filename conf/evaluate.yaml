@@ -12,6 +12,7 @@ defaults:
   - suite: null         # pogema_random | pogema_mazes | pogema_warehouse | movingai, and the
                         # lifelong pogema_lmapf_random | pogema_lmapf_mazes | pogema_lmapf_warehouse
                         # | lorr2023 (the League of Robot Runners 2023, turning robots)
+  - tracking: null      # wandb: log the evaluation to Weights & Biases (offline; conf/tracking/)
   - _self_
 
 world:
@@ -42,7 +43,7 @@ rhcr:                 # policy=rhcr's settings; null: the POGEMA benchmark's RHC
   known_goals: null   # tasks known (lifelong rollouts, LMAPF suites): next goals a windowed path goes on to (4)
   seed: null          # tie-breaks of robots left unplanned (0)
 expert:               # for .scen files: the reference T* and FT*
-  solver: auto        # auto (CBS's optimum where it can finish, LaCAM beyond) | cbs | ecbs | lacam
+  solver: auto        # auto (CBS's optimum where it can finish, ECBS or LaCAM + LNS beyond) | cbs | ecbs | lacam
   time_limit: 30
   fallback: null      # with a named solver: tried where it gives up (ecbs, or lacam)
 shared_dir: ../shared # the public data beside the checkout (POGEMA suites, MovingAI maps)

@@ -17,6 +17,9 @@ comm_dir: docs/data                           # the communication studies' <stud
 headline_csv: docs/data/headline.csv          # the headline results: a row per measured number
 headline_suites_csv: docs/data/headline_suites.csv  # what each suite of headline_csv is
 lorr_csv: docs/data/lorr2023.csv              # the League of Robot Runners' rows (suite=lorr2023 runs join them)
+paper_csv: docs/data/paper_fig5.csv          # Fig 5 of the paper's models (the front page; an agents_data evaluation replaces it)
+dense_csv: docs/data/dense_crowds.csv         # the dense crowds' test rows (the front page; a dense_data evaluation replaces them)
+wandb_dir: null                # evaluations logged with tokf-evaluate tracking=wandb (its tracking.dir) join eval_dir's
 docs_dir: null                 # docs: write <docs_dir>/results.md too (the page the README links)
 readme: README.md              # with docs_dir: its generated block gets the summary table
 out_dir: outputs/report

@@ -130,3 +130,9 @@ def test_the_best_model_carries_its_best_execution():
     payload = read_policy_payload(ZOO / f"{BEST_MODEL}.pt")
     assert Execution.from_dict(payload["execution"]) == BEST_EXECUTION
     assert [name for name in preset_names() if Execution().override(name) == BEST_EXECUTION]
+
+
+def test_the_readme_stays_a_short_guide():
+    # the details live in docs/ (execution.md, extending.md, results/): the README links them
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 350, f"README.md has {len(lines)} lines; move details to docs/"

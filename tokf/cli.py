@@ -167,7 +167,29 @@ def train(cfg: DictConfig) -> None:
 @hydra.main(config_path=CONFIG_PATH, config_name="evaluate", version_base="1.3")
 @_user_errors
 def evaluate(cfg: DictConfig) -> None:
-    """``tokf-evaluate``: roll a policy out on a split, on .scen files or on a suite."""
+    """``tokf-evaluate``: roll a policy out on a split, on .scen files or on a suite; with
+    ``tracking=wandb`` the finished evaluation is logged to W&B."""
+    tracking = None
+    if cfg.get("tracking"):
+        from tokf.tracking import TrackingConfig
+
+        tracking = TrackingConfig.from_dict(OmegaConf.to_container(cfg.tracking, resolve=True))
+    _evaluate(cfg)
+    if tracking is not None:
+        from tokf.tracking import log_evaluation
+
+        logged = {
+            key: OmegaConf.to_container(cfg[key], resolve=True)
+            if isinstance(cfg[key], DictConfig)
+            else cfg[key]
+            for key in ("policy", "instances", "num_agents", "mode", "protocol", "execution")
+        }
+        logged["suite"] = (cfg.get("suite") or {}).get("name")
+        log_evaluation(tracking, cfg.out_dir, logged)
+
+
+def _evaluate(cfg: DictConfig) -> None:
+    """The evaluation itself (:func:`evaluate`)."""
     from tokf.rollout.evaluate import evaluate_policy, open_policy
     from tokf.world.turning import check_action_model
 
@@ -314,6 +336,9 @@ def report(cfg: DictConfig) -> None:
         docs_dir=cfg.docs_dir,
         readme=cfg.readme,
         lorr_csv=cfg.lorr_csv,
+        paper_csv=cfg.paper_csv,
+        wandb_dir=cfg.wandb_dir,
+        dense_csv=cfg.dense_csv,
     )
     log.info("report written: %s", readme)
 
@@ -333,6 +358,35 @@ def animate(cfg: DictConfig) -> None:
         fps=int(cfg.fps),
     )
     log.info("animation written: %s", path)
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="view", version_base="1.3")
+@_user_errors
+def _view(cfg: DictConfig) -> None:
+    from tokf.report.view import view_run
+
+    path = view_run(
+        cfg.run_dir,
+        cfg.out_file,
+        case=cfg.case,
+        comm_radius=None if cfg.comm_radius is None else float(cfg.comm_radius),
+        stuck_steps=int(cfg.stuck_steps),
+    )
+    log.info("viewer page written: %s (open it in a browser)", path)
+
+
+def view() -> None:
+    """``tokf-view RUN_DIR [case=...]``: one run's replay as a self-contained HTML page.
+
+    A first argument that is neither an option nor ``key=value`` is the run folder
+    (``run_dir=RUN_DIR`` works too); quoted for Hydra where it has to be."""
+    import re
+
+    if len(sys.argv) > 1 and not sys.argv[1].startswith("-") and "=" not in sys.argv[1]:
+        folder = sys.argv[1]
+        plain = re.fullmatch(r"[\w./:~+-]+", folder) or "'" in folder
+        sys.argv[1] = f"run_dir={folder}" if plain else f"run_dir='{folder}'"
+    _view()
 
 
 @hydra.main(config_path=CONFIG_PATH, config_name="zoo_export", version_base="1.3")

@@ -76,3 +76,27 @@ def test_a_batch_of_stored_steps_is_each_step_as_the_world_sees_it(smoke_dataset
         assert np.array_equal(batch.edge_index[:, mine].numpy() - lo, expected.edge_index)
         assert np.array_equal(batch.towards[mine].numpy(), expected.towards)
         assert np.array_equal(batch.displacement[mine].numpy(), expected.displacement)
+
+
+def test_a_datasets_cases_say_what_is_proved_of_their_references(smoke_dataset, tmp_path):
+    from support import data_config
+
+    from tokf.data.generate import generate_dataset
+    from tokf.data.spec import DatasetSpec
+    from tokf.rollout.evaluate import eval_cases
+
+    # CBS's plans (data=smoke): proved optimal
+    optimal = eval_cases(load_split(smoke_dataset, "test"))
+    assert all(c.reference_optimal and c.reference_bound == 1.0 for c in optimal)
+    # ECBS's and LaCAM's: the least of the solver's bound and the ratio to the shortest paths'
+    for solver, guarantee in (("ecbs", 1.1), ("lacam", float("inf"))):
+        config = data_config("smoke", [f"data.solver.name={solver}"])
+        generate_dataset(DatasetSpec.from_dict(config), tmp_path / solver, progress=False)
+        cases = load_split(tmp_path / solver, "train")
+        assert cases.suboptimality_bound is not None and not cases.optimal.any()
+        assert cases.subset(slice(0, 2)).suboptimality_bound.shape == (2,)
+        for case in eval_cases(cases):
+            ratio = case.flowtime_opt / case.flowtime_lower_bound
+            assert case.reference_bound == min(ratio, guarantee) >= 1.0
+            assert case.reference_optimal == (case.reference_bound == 1.0)
+            assert case.reference_guarantee == float(np.float32(guarantee))

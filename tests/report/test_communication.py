@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from tokf.report import communication, results
-from tokf.report.report import build_report
+from tokf.report.report import build_report, every_page
 from tokf.report.results import load_evaluations
 from tokf.rollout.execution import Execution, preset
 
@@ -161,7 +161,8 @@ def test_a_family_s_variant_is_judged_against_the_family_without_it(tmp_path, su
     assert any("- 150 robots (`test_032_0150`): TOKF-GraphSAGE vs CNN-only" in x for x in lines)
     table = communication.table(communication.over_seeds(runs))
     assert list(table.index) == ["TOKF-GraphSAGE", variant, "CNN-only"]
-    from tokf.report.report import DENSE_STUDY, communication_section_of
+    from tokf.report.communication import DENSE_STUDY
+    from tokf.report.pages.communication import communication_section_of
 
     section = communication_section_of(DENSE_STUDY, runs, ["here"], None)
     assert f"A family `{words.strip()}` adds" in section.text
@@ -206,7 +207,7 @@ def test_the_report_has_the_section_and_keeps_the_runs_out_of_the_learning_table
     write_eval(eval_dir / "dense", f"tokf_sage_k3_ctg_dense_all-{DENSE}", [130.0, 130.0])
     out_dir = tmp_path / "report"
     readme = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out_dir)
-    text = readme.read_text()
+    text = every_page(readme.parent)
     assert "## Communication at density" in text
     assert "TOKF-GraphSAGE vs CNN-only: shorter paths" in text
     per_run = pd.read_csv(out_dir / "comm_dense_per_run.csv")
@@ -257,7 +258,7 @@ def test_a_suite_run_of_several_team_sizes_is_a_row_per_team_size_beside_its_no_
         (95 / 100 - 1) / 2
     )
     out_dir = tmp_path / "report"
-    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out_dir).read_text()
+    text = every_page(build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out_dir).parent)
     section = text.split("## Communication in crowded mazes")[1].split("\n## ")[0]
     assert "| 48 robots | 64 robots |" in section.replace("  ", " ")
     assert f"- 64 robots (`{MAZES}`): TOKF-GraphSAGE vs CNN-only: shorter paths" in section

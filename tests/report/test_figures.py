@@ -13,7 +13,9 @@ import pandas as pd
 import pytest
 from test_report import write_eval
 
-from tokf.report import figures, report, results
+from tokf.report import figures, results
+from tokf.report.pages import Inputs
+from tokf.report.pages import paper as paper_page
 from tokf.rollout.execution import Execution
 
 BEST = Execution().override("pibt_give_way_make_way_until_goal")
@@ -43,7 +45,7 @@ RAN_WITH = {
 
 
 @pytest.fixture
-def inputs(tmp_path) -> report.Inputs:
+def inputs(tmp_path) -> Inputs:
     root = tmp_path / "eval"
     for index, (method, execution) in enumerate(RAN_WITH.items()):
         for num_agents in (10, 20, 40):
@@ -51,7 +53,7 @@ def inputs(tmp_path) -> report.Inputs:
             write_eval(root, "gen_agents", f"agents_{num_agents:03d}", method, successes)
             summary = root / "gen_agents" / f"agents_{num_agents:03d}" / method / "summary.json"
             summary.write_text(json.dumps({"execution": execution and execution.to_dict()}))
-    return report.Inputs(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
+    return Inputs(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
 
 
 def series(figure: plt.Figure) -> list[list[tuple[str, str, str]]]:
@@ -67,7 +69,7 @@ def series(figure: plt.Figure) -> list[list[tuple[str, str, str]]]:
 
 
 def test_each_panel_tells_every_method_apart_by_colour_and_marker(inputs):
-    section = report.comparison_section(inputs)
+    section = paper_page.comparison_section(inputs)
     assert set(section.figures) == {
         f"{stem}{part}"
         for stem in ("fig5_success_rate", "fig6_flowtime_increase", "fig5b_robots_on_goal")
@@ -95,7 +97,7 @@ def test_each_panel_tells_every_method_apart_by_colour_and_marker(inputs):
 
 
 def test_the_papers_methods_are_drawn_apart_from_the_new_planners(inputs):
-    section = report.comparison_section(inputs)
+    section = paper_page.comparison_section(inputs)
     names = results.labels(RAN_WITH, {m: e.label() if e else "" for m, e in RAN_WITH.items()})
     paper = {names[m] for m in results.PAPER_METHODS}
     in_paper = {
@@ -107,16 +109,21 @@ def test_the_papers_methods_are_drawn_apart_from_the_new_planners(inputs):
         for label, *_ in panel
     }
     assert in_paper == paper
-    assert not in_new & paper
-    # greedy PIBT, the yardstick, in every panel of the new planners
-    for panel in series(section.figures["fig5_success_rate_new_planners"]):
-        assert names["pibt"] in [label for label, *_ in panel]
+    # the paper's models in the new figure only as the base of "what cost-to-go adds"
+    assert in_new & paper <= {names[m] for m in ("tokf_sage_k3", "sage_k3", "cnn_only")}
+    # each panel of the new planners answers one question, named in its title; greedy PIBT,
+    # the yardstick, beside the best models; one legend for the figure, none in the panels
+    new = section.figures["fig5_success_rate_new_planners"]
+    titles = [axis.get_title() for axis in new.axes]
+    assert all(t.startswith(("what ", "other planners")) for t in titles), titles
+    assert names["pibt"] in [label for label, *_ in series(new)[0]]
     for figure in section.figures.values():
+        assert len(figure.legends) == 1 and all(a.get_legend() is None for a in figure.axes)
         plt.close(figure)
 
 
 def test_labels_name_model_and_execution_alike_in_figures_and_tables(inputs):
-    section = report.comparison_section(inputs)
+    section = paper_page.comparison_section(inputs)
     table = pd.read_csv(io.StringIO(section.files["table_comparison.csv"]), index_col=0)
     tuned = "TOKF-GraphSAGE (K=3) + cost-to-go, fine-tuned on crowds · " + BEST.label()
     sampled = "TOKF-GraphSAGE (K=3) + cost-to-go, fine-tuned on crowds · sample, pibt"
@@ -151,5 +158,11 @@ def test_a_panel_gives_unknown_methods_styles_no_other_series_has():
     assert len({s["marker"] for s in styles.values()}) == len(names)
     many = [f"planner_{i}" for i in range(14)]
     panels = figures.new_panels(["pibt", *many])
-    assert all(len(members) <= figures.PANEL_SIZE and members[0] == "pibt" for _, members in panels)
-    assert sorted(m for _, members in panels for m in members[1:]) == sorted(many)
+    assert all(len(members) <= figures.PANEL_SIZE for _, members in panels)
+    assert sorted(m for _, members in panels for m in members) == sorted(["pibt", *many])
+    # a style per series for the whole figure, never shared within a panel
+    chunks = [members for _, members in panels]
+    styles = figures.panel_styles(["pibt", *many], chunks)
+    for chunk in chunks:
+        assert len({styles[m]["color"] for m in chunk}) == len(chunk)
+        assert len({styles[m]["marker"] for m in chunk}) == len(chunk)

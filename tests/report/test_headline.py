@@ -4,13 +4,14 @@ command that measures it, written to results.md and (docs_dir) docs/results.md."
 from __future__ import annotations
 
 import shlex
+import shutil
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from tokf.report.headline import COLUMNS, MEASURED, load_headline
-from tokf.report.report import build_report
+from tokf.report.report import build_report, every_page
 from tokf.rollout.execution import Execution
 from tokf.rollout.policy import PLANNERS
 from tokf.rollout.rhcr import RhcrConfig
@@ -50,8 +51,8 @@ def test_headline_is_a_table_per_suite_with_how_to_measure_each_row(tmp_path, he
         headline_suites_csv=suites_csv,
         docs_dir=docs,
     )
-    page = (out / "results.md").read_text()
-    assert (docs / "results.md").read_text() == page  # docs_dir: the same page
+    page = (out / "executions.md").read_text()  # every row, on the execution page
+    assert (docs / "results" / "executions.md").read_text() == page  # docs_dir: the same page
     grid = page.split("## A grid suite")[1].split("\n## ")[0]
     assert "Episodes on a grid." in grid
     table = [line for line in grid.splitlines() if line.startswith("| ")]
@@ -69,8 +70,10 @@ def test_headline_is_a_table_per_suite_with_how_to_measure_each_row(tmp_path, he
     test = page.split("## test")[1]
     assert "| method · execution | SR | FI |" in test
     assert "| CNN-only · argmax, naive | 0.235 | 0.035 |" in test
-    assert "## Headline results" in readme.read_text()
-    assert "Written by `tokf-report" in page and " UTC" not in page  # no date: commit as is
+    front = (docs / "results.md").read_text()  # the docs' front page links the others
+    assert "](results/executions.md)" in front and "## POGEMA" not in front  # not its suites
+    assert "Written by `tokf-report docs_dir=docs`" in front and " UTC" not in front
+    assert "UTC" in readme.read_text()  # the report's own front page says when it was made
 
 
 def test_docs_dir_without_headline_data_is_an_error(tmp_path):
@@ -115,23 +118,38 @@ def test_committed_headline_commands_run_the_execution_each_row_names():
         assert own_execution(method).override(settings).label() == execution, command
 
 
-def test_committed_results_page_is_generated_from_the_committed_data(tmp_path, monkeypatch):
-    monkeypatch.chdir(ROOT)  # the page names the data as conf/report.yaml does: relative
+def test_committed_results_pages_are_generated_from_the_committed_data(tmp_path, monkeypatch):
+    # The committed data, copied: the pages name it as conf/report.yaml does (relative), and a
+    # run of the report rewrites the rows it merges, which must not touch the checkout.
+    shutil.copytree(ROOT / "docs" / "data", tmp_path / "docs" / "data")
+    (tmp_path / "tokf").mkdir()
+    (tmp_path / "tokf" / "zoo").symlink_to(ROOT / "tokf" / "zoo")  # the shipped cards
+    monkeypatch.chdir(tmp_path)
     build_report(
         tmp_path / "eval",
         tmp_path / "runs",
-        tmp_path / "zoo",
+        "tokf/zoo",
         tmp_path / "report",
         seeds_csv="docs/data/seeds_per_run.csv",
         comm_dir="docs/data",
         headline_csv="docs/data/headline.csv",
         headline_suites_csv="docs/data/headline_suites.csv",
         lorr_csv="docs/data/lorr2023.csv",
+        paper_csv="docs/data/paper_fig5.csv",
+        dense_csv="docs/data/dense_crowds.csv",
+        docs_dir="docs",
     )
-    assert "## Communication at density" in (tmp_path / "report" / "results.md").read_text()
-    assert (tmp_path / "report" / "results.md").read_text() == (
-        ROOT / "docs" / "results.md"
-    ).read_text(), "docs/results.md is out of date: run `tokf-report docs_dir=docs`"
+    made = sorted(p.relative_to(tmp_path) for p in (tmp_path / "docs").rglob("*.md"))
+    committed = sorted(p.relative_to(ROOT) for p in (ROOT / "docs" / "results").glob("*.md"))
+    assert set(committed) <= set(made)
+    assert "## Communication at density" in (tmp_path / "docs/results/communication.md").read_text()
+    for page in [Path("docs/results.md"), *committed]:
+        assert (tmp_path / page).read_text() == (ROOT / page).read_text(), (
+            f"{page} is out of date: run `tokf-report docs_dir=docs`"
+        )
+    for data in (tmp_path / "docs" / "data").iterdir():  # nothing merged from no runs
+        assert data.read_text() == (ROOT / "docs" / "data" / data.name).read_text(), data.name
+    assert len((tmp_path / "docs" / "results.md").read_text().splitlines()) <= 150
 
 
 def test_the_readme_block_is_filled_and_a_readme_without_one_is_left_alone(tmp_path):
@@ -145,7 +163,7 @@ def test_the_readme_block_is_filled_and_a_readme_without_one_is_left_alone(tmp_p
         tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo", tmp_path / "report",
         headline_csv=headline[0], docs_dir=tmp_path / "docs", readme=readme,
     )  # fmt: skip
-    text = readme.read_text()
+    text = every_page(readme.parent)
     assert "stale" not in text and text.startswith("# t\n\nbefore\n") and text.endswith("after\n")
     assert "| PIBT (greedy, nothing learned) · argmax, pibt | 0.97 |" in text  # at 16 agents
     assert "cnn_only" not in text and "CNN-only" not in text  # the POGEMA suites only
@@ -166,6 +184,6 @@ def test_the_committed_readme_holds_the_summary_of_the_committed_data():
 
     readme = ROOT / "README.md"
     summary = summary_markdown(DATA / "headline.csv")
-    assert fill_block(readme, summary) == readme.read_text(), (
+    assert fill_block(readme, summary) == every_page(readme.parent), (
         "README.md's results block is out of date: run `tokf-report docs_dir=docs`"
     )

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from tokf.report import learning
-from tokf.report.report import build_report
+from tokf.report.report import build_report, every_page
 from tokf.rollout.execution import Execution, preset
 
 SPLIT = "outputs/data/demo/agents_010"
@@ -232,16 +232,16 @@ def test_the_report_has_the_section_and_lists_what_is_missing(tmp_path):
                [1, 1, 1, 1])
     write_eval(root, "demo/agents_010/no_learning", "no_learning", BEST, [1, 1, 0, 0])
     out = tmp_path / "report"
-    text = build_report(root, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    text = every_page(build_report(root, tmp_path / "runs", tmp_path / "zoo", out).parent)
     section = text.split("## Learning vs no learning")[1].split("\n## ")[0]
     assert f"### {SPLIT}" in section and "+0.500 ± 0.289" in section
-    missing = text.split("## Not in this report")[1]
+    missing = (out / "learning.md").read_text().split("## Not on this page")[1]
     assert "no network alone (argmax, naive)" in missing
     assert "policy=tokf_sage_k3_ctg_mixed execution=paper" in missing
     written = pd.read_csv(out / "learning_vs_no_learning.csv")
     assert written["difference"].tolist() == [0.5]
     empty = build_report(tmp_path / "none", tmp_path / "runs", tmp_path / "zoo", tmp_path / "r")
-    assert "learning vs no learning: no learned planner" in empty.read_text()
+    assert "learning vs no learning: no learned planner" in every_page(empty.parent)
 
 
 def test_splits_of_one_dataset_share_one_command(tmp_path):

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from tokf.report import results
-from tokf.report.report import build_report
+from tokf.report.report import build_report, every_page
 from tokf.rollout.evaluate import RESULT_COLUMNS
 
 # success per case for (method, num_agents); flowtime_opt is 100, flowtime 100 + extra.
@@ -125,6 +125,8 @@ def test_comparison_table_has_sr_then_fi_columns_per_agent_count(eval_dir):
         "SR 20",
         "FI 10",
         "FI 20",
+        "FI opt 10",
+        "FI opt 20",
         "on goal 10",
         "on goal 20",
     ]
@@ -165,7 +167,7 @@ def test_build_report_writes_figures_tables_and_readme(eval_dir, tmp_path):
     sizes = pd.read_csv(out / "table2_decrease_rate_by_size.csv", index_col=0)
     assert sizes.loc["TOKF-GraphSAGE (K=3)", "30x30"] == pytest.approx(25.0)
     assert sizes.loc["paper: TOKF (K=3)", "30x30"] == 3.14
-    text = readme.read_text()
+    text = every_page(readme.parent)
     assert "TOKF >= GraphSAGE at K=3: mean SR over 10-20 robots: **holds** (0.875 vs 0.625)" in text
     assert "GNNs beat discrete-ORCA" in text and "**holds**" in text
     assert "theta_towards > theta_backwards after training: **holds**" in text
@@ -175,7 +177,7 @@ def test_build_report_writes_figures_tables_and_readme(eval_dir, tmp_path):
 
 def test_report_of_nothing_lists_what_is_missing(tmp_path):
     readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo", tmp_path / "r")
-    text = readme.read_text()
+    text = every_page(readme.parent)
     assert "Figs 5, 6: no evaluation" in text and "Fig 9: no evaluation" in text
     assert "Table 1: no TOKF training history" in text
 
@@ -200,7 +202,7 @@ def test_fig9_uses_lis_sets_with_latched_success(eval_dir, tmp_path):
         write_eval(eval_dir, "li_agents", "agents_020", method, [0, 0, 0, 0],
                    latched=[1, 1, 1, 0], protocol="li")
     out = tmp_path / "report"
-    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    text = every_page(build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).parent)
     assert "Set `li_agents`, protocol `li`" in text
     rates = pd.read_csv(out / "fig9_success_rate.csv", index_col=0)
     assert rates.loc["TOKF-GraphSAGE (K=3)", "20"] == pytest.approx(0.75)
@@ -229,7 +231,7 @@ def test_pogema_suites_are_tabled_beside_the_published_rows(eval_dir, tmp_path):
     ).to_csv(selection / "suite.csv", index=False)
     (selection / "summary.json").write_text(json.dumps({"simulator": "tokf"}))
     out = tmp_path / "report"
-    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    text = every_page(build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).parent)
     assert "### pogema_random: CSR" in text
     table = pd.read_csv(out / "pogema_random_csr.csv", index_col=0)
     # a suite's "<policy> (<execution>)" named as every table names it; published rows as they are
@@ -250,7 +252,7 @@ def test_lifelong_suites_are_tabled_and_plotted_by_throughput(eval_dir, tmp_path
     pd.DataFrame(rows).to_csv(folder / "suite.csv", index=False)
     (folder / "summary.json").write_text(json.dumps({"simulator": "pogema", "mode": "lifelong"}))
     out = tmp_path / "report"
-    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    text = every_page(build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).parent)
     section = text.split("## POGEMA lifelong suites")[1]
     assert "### pogema_lmapf_random: throughput" in section
     assert "pogema_lmapf_random" not in text.split("## POGEMA lifelong suites")[0]  # not MAPF
@@ -294,7 +296,7 @@ def test_pogema_selection_runs_are_tabled_apart(eval_dir, tmp_path):
         ).to_csv(folder / "suite.csv", index=False)
         (folder / "summary.json").write_text(json.dumps({"simulator": "tokf"}))
     out = tmp_path / "report"
-    text = build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).read_text()
+    text = every_page(build_report(eval_dir, tmp_path / "runs", tmp_path / "zoo", out).parent)
     section = text.split("## Execution settings, chosen on POGEMA's seed-1 episodes")[1]
     assert "### pogema_mazes: CSR" in section and "### pogema_mazes: SoC" in section
     table = pd.read_csv(out / "select_pogema_mazes_csr.csv", index_col=0)
@@ -308,7 +310,7 @@ def test_lever_study_is_tabled_per_planner_and_execution(eval_dir, tmp_path):
     write_eval(root, "levers", "agents_010", "tokf_sage_k3_ctg-sampled_pibt", [1, 1, 0, 1], extra=4)
     write_eval(root, "levers", "agents_010", "tokf_sage_k3_ctg-paper", [1, 0, 0, 0], extra=2)
     readme = build_report(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
-    section = readme.read_text().split("## Levers")[1].split("\n## ")[0]
+    section = every_page(readme.parent).split("## Levers")[1].split("\n## ")[0]
     lines = {line.split("|")[1].strip() + "/" + line.split("|")[2].strip(): line
              for line in section.splitlines() if line.startswith("| ") and "---" not in line}
     # flowtime increase over the successful cases: extras 4, 8, 16 of 100 -> mean 0.093
@@ -326,7 +328,7 @@ def test_execution_selection_is_tabled_per_setting(eval_dir, tmp_path):
     write_eval(root, "select", "valid_040", "tokf_sage_k3_ctg-k3-t3.0", [1, 1, 1, 0], extra=4)
     write_eval(root, "select", "valid_010", "tokf_sage_k3_ctg-k3-t3.0", [1, 1, 1, 1], extra=2)
     readme = build_report(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
-    section = readme.read_text().split("## Execution parameters")[1].split("\n## ")[0]
+    section = every_page(readme.parent).split("## Execution parameters")[1].split("\n## ")[0]
     row = next(line for line in section.splitlines() if "cost-to-go · k3-t3.0" in line)
     # 10 robots: extras 2, 4, 6, 8 -> 0.05; 40 robots: 4, 8, 12 of the successful -> 0.08
     assert row.split("|")[2:4] == [" 1.00 / 0.050 ", " 0.75 / 0.080 "]
@@ -361,7 +363,7 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     assert spread.loc[("tokf_sage_k3", "paper"), "seeds"] == 1
 
     readme = build_report(root, tmp_path / "runs", tmp_path / "zoo", tmp_path / "report")
-    section = readme.read_text().split("## Seeds")[1].split("\n## ")[0]
+    section = every_page(readme.parent).split("## Seeds")[1].split("\n## ")[0]
     assert "0.917 ± 0.144" in section and "(3)" in section
     assert "- sampled: TOKF vs GraphSAGE at K=3: higher" in section
     assert "- sampled: TOKF vs GraphSAGE at K=1: within seed noise (success rate +0.000" in section
@@ -384,7 +386,7 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     shipped = build_report(
         tmp_path / "none", tmp_path / "runs", zoo, tmp_path / "shipped", seeds_csv=committed
     )
-    shipped_section = shipped.read_text().split("## Seeds")[1].split("\n## ")[0]
+    shipped_section = every_page(shipped.parent).split("## Seeds")[1].split("\n## ")[0]
     assert "0.917 ± 0.144" in shipped_section and "the committed table" in shipped_section
     assert "- sampled: TOKF vs GraphSAGE at K=3: higher" in shipped_section
     # A later session evaluates one more seed and re-measures one: both join the shipped rows.
@@ -392,6 +394,6 @@ def test_seeds_give_mean_and_spread_and_claims_judged_against_it(eval_dir, tmp_p
     write_eval(later, "seeds", "test_010", "cpu-tokf_sage-k3-seed3-sampled", [1, 1, 1, 1])
     write_eval(later, "seeds", "test_010", "cpu-tokf_sage-k3-seed2-sampled", [1, 1, 1, 1])
     joined = build_report(later, tmp_path / "runs", zoo, tmp_path / "joined", seeds_csv=committed)
-    joined_section = joined.read_text().split("## Seeds")[1].split("\n## ")[0]
+    joined_section = every_page(joined.parent).split("## Seeds")[1].split("\n## ")[0]
     assert "1.000 ± 0.000" in joined_section and "(4)" in joined_section  # seeds 0-3, all 1.0
     assert "evaluations under" in joined_section and "the committed table" in joined_section

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from tokf.rollout.evaluate import (
+    RESULT_COLUMNS,
+    cases_from_scen,
     cases_from_split,
     expert_for,
     result_rows,
@@ -19,7 +21,8 @@ from tokf.rollout.evaluate import (
 )
 from tokf.rollout.policy import ExpertPolicy, load_policy
 from tokf.rollout.rollout import rollout
-from tokf.world import IDLE, GridMap
+from tokf.world import IDLE, GridMap, Instance, sample_instance, write_scen
+from tokf.world.grid import write_map
 
 
 def independent_violations(obstacles, paths) -> list[str]:
@@ -68,9 +71,15 @@ class RandomPolicy:
 def test_expert_replay_is_perfect(smoke_dataset):
     cases = cases_from_split(smoke_dataset / "test")
     outcomes = run_cases(expert_for(cases), cases, batch_size=2, progress=False)
-    summary = summarize(result_rows(cases, outcomes))
+    rows = result_rows(cases, outcomes)
+    summary = summarize(rows)
     assert summary["success_rate"] == 1.0 and summary["flowtime_increase"] == 0.0
     assert summary["flowtime_increase_all"] == 0.0
+    # data=smoke's expert is CBS: every reference optimal, none bounded
+    assert all(r["reference_optimal"] is True and r["reference_bound"] == 1.0 for r in rows)
+    assert summary["flowtime_increase_optimal"] == 0.0
+    assert summary["flowtime_increase_bounded"] is None
+    assert summary["reference_optimal_share"] == 1.0 and summary["reference_bound_max"] == 1.0
     for case, outcome in zip(cases, outcomes):
         assert outcome.steps == case.makespan_opt and outcome.shielded_moves == 0
         assert independent_violations(case.obstacles, outcome.paths) == []
@@ -126,10 +135,66 @@ def test_write_outputs_files(smoke_dataset, tmp_path):
         "shielded_moves",
         "runtime_s",
     ]
+    assert header[-2:] == ["reference_optimal", "reference_bound"] == list(RESULT_COLUMNS[-2:])
     lines = [json.loads(line) for line in (tmp_path / "rollouts.jsonl").read_text().splitlines()]
     assert len(lines) == len(cases)
     assert set(lines[0]) == {"case_id", "map_file", "map_rows", "starts", "goals", "paths"}
     assert json.loads((tmp_path / "summary.json").read_text())["cases"] == summary["cases"] == 3
+
+
+def write_instance(instance: Instance, folder, name: str) -> str:
+    folder.mkdir(parents=True, exist_ok=True)
+    write_map(instance.grid.obstacles, folder / f"{name}.map")
+    write_scen(instance, folder / f"{name}.scen", f"{name}.map")
+    return str(folder / f"{name}.scen")
+
+
+def test_references_say_whether_they_are_optimal_and_the_summary_splits(tmp_path, monkeypatch):
+    import tokf.expert
+
+    # Thirty robots on 20x20 where CBS needs 11 nodes: a budget of 5 makes it give up, and
+    # ECBS (3 nodes) plans the reference; two robots that never meet: CBS's root is optimal.
+    rng = np.random.default_rng(3)
+    crowded = sample_instance(GridMap.random(20, 20, 0.1, rng), 30, rng)
+    apart = Instance(
+        GridMap.from_rows("....\n....\n...."),
+        np.array([[0, 0], [2, 0]]),
+        np.array([[0, 3], [2, 3]]),
+    )
+    monkeypatch.setattr(tokf.expert, "cbs_node_budget", lambda agents, time_limit: 5)
+    bounded = cases_from_scen(
+        write_instance(crowded, tmp_path / "a", "crowded"), 30, "auto", progress=False
+    )
+    optimal = cases_from_scen(
+        write_instance(apart, tmp_path / "b", "apart"), 2, "auto", progress=False
+    )
+    cases = optimal + bounded
+    assert [c.reference_solver for c in cases] == ["cbs", "ecbs"]
+    policy = load_policy("pibt")
+    outcomes = run_cases(policy, cases, batch_size=1, progress=False)
+    rows = result_rows(cases, outcomes)
+    assert [r["reference_optimal"] for r in rows] == [True, False]
+    assert rows[0]["reference_bound"] == 1.0
+    # ECBS's plan is within its weight of the optimum, and within its ratio to the lower bound
+    # CBS proved before giving up (tighter)
+    assert 1.0 < rows[1]["reference_bound"] <= 1.1
+    assert (
+        rows[1]["flowtime_opt"]
+        <= rows[1]["reference_bound"] * tokf.expert.solve(crowded).sum_of_costs
+    )
+    summary = summarize(rows)
+    increase = [(r["flowtime"] - r["flowtime_opt"]) / r["flowtime_opt"] for r in rows]
+    assert all(r["success"] for r in rows)
+    assert summary["flowtime_increase"] == pytest.approx(np.mean(increase))
+    assert summary["flowtime_increase_optimal"] == pytest.approx(increase[0])
+    assert summary["flowtime_increase_bounded"] == pytest.approx(increase[1])
+    assert summary["reference_optimal_share"] == 0.5
+    assert summary["reference_bound_max"] == rows[1]["reference_bound"]
+    # rows without the columns (older results) count in neither split
+    old = [{k: v for k, v in r.items() if not k.startswith("reference_")} for r in rows]
+    assert summarize(old)["flowtime_increase_optimal"] is None
+    assert summarize(old)["reference_optimal_share"] is None
+    assert summarize(old)["flowtime_increase"] == summary["flowtime_increase"]
 
 
 def test_load_policy_errors(tmp_path):

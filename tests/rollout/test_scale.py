@@ -8,7 +8,7 @@ import shutil
 import pandas as pd
 from support import run
 
-from tokf.report.report import build_report
+from tokf.report.report import build_report, every_page
 
 
 def test_lacam_dataset_evaluates_against_the_lower_bound(tmp_path):
@@ -32,7 +32,7 @@ def test_lacam_dataset_evaluates_against_the_lower_bound(tmp_path):
     assert summary["seconds_per_step"] > 0 and summary["peak_rss_mb"] > 0
     readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo",
                           tmp_path / "report", scale_data="scale")
-    text = readme.read_text()
+    text = every_page(readme.parent)
     assert "## Many robots" in text and "pibt" in text.split("## Many robots")[1]
 
     # the dense-crowds table reads data=dense's test splits only (the valid_* splits choose)
@@ -40,6 +40,7 @@ def test_lacam_dataset_evaluates_against_the_lower_bound(tmp_path):
     shutil.copytree(out, tmp_path / "eval" / "dense" / "valid_032_0150" / "chosen-on-valid")
     readme = build_report(tmp_path / "eval", tmp_path / "runs", tmp_path / "zoo",
                           tmp_path / "report", scale_data="scale", dense_data="dense")
-    dense = readme.read_text().split("## Dense crowds")[1].split("\n## ")[0]
+    dense = (readme.parent / "suites.md").read_text().split("## Dense crowds")[1].split("\n## ")[0]
     assert "pibt" in dense and "chosen-on-valid" not in dense
+    assert "## Dense crowds" in readme.read_text()  # and a block of the front page
     assert (tmp_path / "report" / "dense.csv").exists()

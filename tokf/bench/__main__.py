@@ -21,6 +21,7 @@ SUITES = (
     "lifelong",
     "lifelong_scale",
     "lorr",
+    "view",
 )
 
 

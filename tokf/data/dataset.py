@@ -45,6 +45,9 @@ class CaseSet:
     sum_of_costs: np.ndarray  # C
     solver: np.ndarray  # C codes, see ``solver_name``
     optimal: np.ndarray  # C bool
+    # C: the ratio to the optimum each plan is proved within (1 where optimal, ECBS's weight,
+    # inf where its solver proves none); None: not read
+    suboptimality_bound: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.case_map)
@@ -88,7 +91,12 @@ class CaseSet:
             "solver",
             "optimal",
         )
-        return replace(self, **{name: getattr(self, name)[indices] for name in per_case})
+        bound = self.suboptimality_bound
+        return replace(
+            self,
+            **{name: getattr(self, name)[indices] for name in per_case},
+            suboptimality_bound=None if bound is None else bound[indices],
+        )
 
     def joint_path(self, case: int) -> np.ndarray:
         """``(makespan + 1) x N x 2`` expert positions of one case."""
@@ -128,6 +136,14 @@ def load_split(dataset_dir: str | Path, split: str) -> CaseSet:
         sum_of_costs=np.concatenate([s["sum_of_costs"] for s in shards]),
         solver=np.concatenate([s["solver"] for s in shards]),
         optimal=np.concatenate([s["optimal"] for s in shards]),
+        suboptimality_bound=np.concatenate(
+            [
+                s["suboptimality_bound"].astype(np.float64)
+                if "suboptimality_bound" in s
+                else np.where(s["optimal"], 1.0, np.inf)
+                for s in shards
+            ]
+        ),
     )
 
 

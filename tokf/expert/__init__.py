@@ -6,7 +6,7 @@ neighbourhood search (MAPF-LNS), the way LaCAM* refines LaCAM's.
 
 >>> solution = solve(instance, solver="cbs", time_limit=30.0)   # doctest: +SKIP
 >>> solution = solve_with_fallback(instance, ["cbs", "ecbs"], node_limit=2000)  # doctest: +SKIP
->>> solution = solve_fitting(instance)   # CBS where it can finish, LaCAM beyond  # doctest: +SKIP
+>>> solution = solve_fitting(instance)  # CBS where it can, ECBS or LaCAM + LNS  # doctest: +SKIP
 
 Only numpy and :mod:`tokf.world` are needed. Results are deterministic: the same instance and
 ``node_limit`` give the same paths on every run; the wall clock only decides the time-out.
@@ -14,9 +14,11 @@ Only numpy and :mod:`tokf.world` are needed. Results are deterministic: the same
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
+import zlib
 from collections.abc import Sequence
 
 from tokf.expert.astar import SearchSpace
@@ -33,16 +35,35 @@ SOLVERS = ("cbs", "ecbs", "lacam", "rhcr")
 # them) grows with the team: at a thousand robots it takes longer than LaCAM's whole plan, so
 # beyond CBS_MAX_AGENTS CBS is not tried at all. Below, a node budget decides when it gives up
 # (the clock is only the safety net), so an instance gets the same reference on any machine.
+# The budget is about what CBS expands within the time limit: CBS_AGENT_NODES_PER_SECOND
+# node-agents a second, over the team (a node's work grows with it). For 40 robots and 30 s it
+# is 15,000 nodes: on 100 drawn 20x20 instances (10% obstacles) it proves the 98 optima the 30 s
+# clock proved before `auto` (the hardest at its 9,778th node), where the fixed CBS_NODE_LIMIT
+# of 1,000 proved 87 (issue 39).
 CBS_MAX_AGENTS = 100
-CBS_NODE_LIMIT = 1000
+CBS_NODE_LIMIT = 1000  # the floor of the scaled budget (the fixed budget before issue 39)
+CBS_AGENT_NODES_PER_SECOND = 20_000
+# Beyond CBS: ECBS with this suboptimality weight (as the datasets' fallback), within the same
+# budget, then LaCAM's plan shortened by LNS_ROUNDS rounds of large neighbourhood search where
+# the search's distance tables stay small (agents x cells; at a thousand robots on 200 x 200 it
+# would hold 40 M entries, so LaCAM's plan is kept as it is there).
+ECBS_WEIGHT = 1.1
+LNS_ROUNDS = 200
+LNS_MAX_TABLE = 2_000_000
 
 __all__ = [
+    "CBS_AGENT_NODES_PER_SECOND",
     "CBS_MAX_AGENTS",
     "CBS_NODE_LIMIT",
+    "ECBS_WEIGHT",
+    "LNS_MAX_TABLE",
+    "LNS_ROUNDS",
     "SOLVERS",
     "Solution",
     "SolverError",
     "SolverTimeout",
+    "cbs_node_budget",
+    "proven",
     "solve",
     "solve_fitting",
     "solve_with_fallback",
@@ -97,7 +118,8 @@ def solve(
         result = search.run()
     except Deadline:
         raise SolverTimeout(
-            f"{solver}: unsolved within {limit:g} s ({search.expanded} high-level nodes)"
+            f"{solver}: unsolved within {limit:g} s ({search.expanded} high-level nodes)",
+            search.lower_bound,
         ) from None
     runtime = time.perf_counter() - started
     if not result.solved:
@@ -105,7 +127,8 @@ def solve(
             raise SolverError(f"{solver}: the instance has no solution")
         raise SolverTimeout(
             f"{solver}: unsolved within the node limit of {node_limit} "
-            f"({search.expanded} high-level nodes, {runtime:.2f} s)"
+            f"({search.expanded} high-level nodes, {runtime:.2f} s)",
+            result.lower_bound,
         )
     costs = [len(path) - 1 for path in result.paths]
     solution = Solution(
@@ -175,25 +198,93 @@ def solve_with_fallback(
     raise (SolverTimeout if timed_out else SolverError)("; ".join(map(str, failures)))
 
 
+def cbs_node_budget(num_agents: int, time_limit: float | None = 30.0) -> int:
+    """CBS's node budget for a team of ``num_agents`` and a time limit (``None``: 30 s): what
+    it expands within the limit, ``CBS_AGENT_NODES_PER_SECOND x time_limit / num_agents``,
+    never below ``CBS_NODE_LIMIT``. 15,000 nodes for 40 robots within 30 s."""
+    seconds = 30.0 if time_limit is None else float(time_limit)
+    scaled = int(CBS_AGENT_NODES_PER_SECOND * seconds / max(int(num_agents), 1))
+    return max(CBS_NODE_LIMIT, scaled)
+
+
+def proven(solution: Solution, lower_bound: int = 0) -> Solution:
+    """``solution`` with what is proved of it: its ``lower_bound`` the best of its own and
+    ``lower_bound`` (e.g. that of a search that gave up on the instance), ``optimal`` where its
+    sum of costs meets that bound, and ``suboptimality_bound`` the proved ratio to the optimum:
+    1.0 where optimal, else the least of the solver's guarantee (ECBS's weight) and the sum of
+    costs over the lower bound. Every solver's own lower bound is at least the sum of the
+    agents' shortest-path lengths, so the ratio never exceeds the sum of costs over those."""
+    bound = max(int(solution.lower_bound), int(lower_bound))
+    optimal = bool(solution.optimal) or solution.sum_of_costs <= bound
+    if optimal:
+        ratio = 1.0
+    elif bound > 0:
+        ratio = min(float(solution.suboptimality_bound), solution.sum_of_costs / bound)
+    else:
+        ratio = float(solution.suboptimality_bound)
+    return dataclasses.replace(
+        solution,
+        optimal=optimal,
+        suboptimality_bound=ratio,
+        lower_bound=solution.sum_of_costs if optimal else bound,
+    )
+
+
 def solve_fitting(
     instance: Instance,
     time_limit: float | None = 30.0,
     cbs_max_agents: int = CBS_MAX_AGENTS,
-    cbs_node_limit: int | None = CBS_NODE_LIMIT,
+    cbs_node_limit: int | None = None,
+    weight: float | None = ECBS_WEIGHT,
+    refine_rounds: int = LNS_ROUNDS,
 ) -> Solution:
-    """A reference plan that fits the instance: CBS's optimum where CBS can finish, LaCAM's
-    plan beyond.
+    """A reference plan that fits the instance, and what is proved of it (:func:`proven`):
+    CBS's optimum where CBS can finish, the best bounded-suboptimal plan beyond.
 
-    CBS is tried only on instances of at most ``cbs_max_agents`` agents, within
-    ``cbs_node_limit`` high-level nodes and ``time_limit`` seconds; LaCAM plans the others
-    and those CBS gives up on, within ``time_limit`` (and no node limit: its nodes are
-    configurations, not CBS's). The solution's ``solver`` says which planned it. Raises
-    :class:`SolverTimeout` when LaCAM runs out of time too, :class:`SolverError` when the
-    instance has no solution.
+    CBS is tried on instances of at most ``cbs_max_agents`` agents, within ``cbs_node_limit``
+    high-level nodes (``None``: :func:`cbs_node_budget`, scaled to the team and the time limit)
+    and ``time_limit`` seconds; where it gives up, ECBS with suboptimality ``weight`` (``None``:
+    not tried) within the same budget; then LaCAM's plan (no node limit: its nodes are
+    configurations, not CBS's) shortened by up to ``refine_rounds`` rounds of large neighbourhood
+    search (:func:`tokf.expert.lns.refine`, seeded by the instance; skipped where agents x cells
+    exceeds ``LNS_MAX_TABLE``). Each solver has ``time_limit`` seconds. The solution's ``solver``
+    says which planned, ``optimal`` whether it is proved optimal, ``suboptimality_bound`` the
+    ratio to the optimum it is proved within (the lower bound any search that gave up proved
+    counts: CBS's is tighter than the shortest paths'), ``stats["gave_up"]`` the solvers that
+    did. Raises :class:`SolverTimeout` when LaCAM runs out of time too, :class:`SolverError`
+    when the instance has no solution.
     """
+    lower_bound = 0
+    gave_up: list[str] = []
+
+    def fits(solution: Solution) -> Solution:
+        solution = proven(solution, lower_bound)
+        solution.stats = {**solution.stats, "gave_up": list(gave_up)}
+        return solution
+
     if instance.num_agents <= cbs_max_agents:
-        try:
-            return solve(instance, "cbs", time_limit=time_limit, node_limit=cbs_node_limit)
-        except SolverTimeout as error:
-            log.debug("%s; trying lacam", error)
-    return solve(instance, "lacam", time_limit=time_limit)
+        budget = cbs_node_budget(instance.num_agents, time_limit)
+        budget = budget if cbs_node_limit is None else cbs_node_limit
+        tries = [("cbs", 1.0)] + ([("ecbs", float(weight))] if weight is not None else [])
+        for solver, w in tries:
+            try:
+                found = solve(instance, solver, time_limit=time_limit, node_limit=budget, weight=w)
+            except SolverTimeout as error:
+                lower_bound = max(lower_bound, error.lower_bound)
+                gave_up.append(solver)
+                log.debug("%s; trying the next solver", error)
+            else:
+                return fits(found)
+    solution = solve(instance, "lacam", time_limit=time_limit)
+    height, width = instance.grid.shape
+    if (
+        refine_rounds > 0
+        and solution.sum_of_costs > max(solution.lower_bound, lower_bound)
+        and instance.num_agents * height * width <= LNS_MAX_TABLE
+    ):
+        from tokf.expert.lns import refine
+
+        # Seeded by the instance itself: the same instance gets the same plan on every run.
+        seed = zlib.crc32(instance.starts.tobytes() + instance.goals.tobytes())
+        solution = refine(instance, solution, refine_rounds, time_limit, seed=seed)
+    return fits(solution)

@@ -154,6 +154,7 @@ class CBS:
         self.pair_node_limit = pair_node_limit
         self.expanded = 0
         self.generated = 0
+        self.lower_bound = 0  # the best lower bound proved so far (kept for a time-out's report)
 
     # -- the search ------------------------------------------------------------------------------
 
@@ -176,7 +177,7 @@ class CBS:
         lower_bound = root.g
         while open_heap:
             f, _, _, node = open_heap[0]
-            lower_bound = max(lower_bound, f)
+            lower_bound = self.lower_bound = max(lower_bound, f)
             if not node.conflicts:
                 # The incremental conflict bookkeeping is re-checked once, from scratch.
                 node.conflicts = find_conflicts(node.paths, agents)

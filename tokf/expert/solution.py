@@ -12,7 +12,15 @@ class SolverError(RuntimeError):
 
 
 class SolverTimeout(SolverError):
-    """The wall-clock ``time_limit`` or the deterministic ``node_limit`` was reached."""
+    """The wall-clock ``time_limit`` or the deterministic ``node_limit`` was reached.
+
+    ``lower_bound``: the lower bound of the optimal sum of costs the search had proved when it
+    stopped (0 where it proved none), which a later solver's plan can be measured against.
+    """
+
+    def __init__(self, message: str = "", lower_bound: int = 0) -> None:
+        super().__init__(message)
+        self.lower_bound = int(lower_bound)
 
 
 @dataclass

@@ -439,6 +439,22 @@ def _legend_handles() -> list[Line2D]:
     ]
 
 
+def read_rollout_lines(rollouts_file: Path) -> list[dict]:
+    """The records of a ``rollouts.jsonl``, a line each; a line that is not JSON, or a file
+    with none, is an error naming it."""
+    records = []
+    with rollouts_file.open() as lines:
+        for number, line in enumerate(lines, start=1):
+            if line.strip():
+                try:
+                    records.append(json.loads(line))
+                except json.JSONDecodeError as error:
+                    raise ValueError(f"{rollouts_file}:{number}: not JSON ({error})") from None
+    if not records:
+        raise ValueError(f"{rollouts_file}: no rollouts in it")
+    return records
+
+
 def read_eval(eval_dir: str | Path) -> tuple[list[dict], dict[str, dict]]:
     """An evaluation folder's rollout records, and its ``results.csv`` rows by case id."""
     eval_dir = Path(eval_dir)
@@ -450,16 +466,7 @@ def read_eval(eval_dir: str | Path) -> tuple[list[dict], dict[str, dict]]:
             raise FileNotFoundError(
                 f"{needed}: missing (an evaluation folder holds what tokf-evaluate writes)"
             )
-    records = []
-    with rollouts_file.open() as lines:
-        for number, line in enumerate(lines, start=1):
-            if line.strip():
-                try:
-                    records.append(json.loads(line))
-                except json.JSONDecodeError as error:
-                    raise ValueError(f"{rollouts_file}:{number}: not JSON ({error})") from None
-    if not records:
-        raise ValueError(f"{rollouts_file}: no rollouts in it")
+    records = read_rollout_lines(rollouts_file)
     with results_file.open(newline="") as table:
         results = {row["case_id"]: row for row in csv.DictReader(table) if "case_id" in row}
     return records, results

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 
 import pandas as pd
 
@@ -262,3 +263,35 @@ def table(summary: pd.DataFrame) -> pd.DataFrame:
     grid.index.name = "family"
     grid.columns.name = None
     return grid
+
+
+@dataclass(frozen=True)
+class CommunicationStudy:
+    """One communication study (issue 19 §3): ``sweeps/<name>.yaml`` trains the runs
+    ``<name>-<graph>-k<K>-seed<S>``, ``sweeps/<name>_eval.yaml`` evaluates them into
+    ``<eval_dir>/<name>``."""
+
+    name: str
+    heading: str
+    setting: str  # what the families share and where they are measured, in words
+
+
+DENSE_STUDY = CommunicationStudy(
+    "comm_dense",
+    "Communication at density",
+    "with the same observation (the cost-to-go channel), data (`data=dense_train`, RHCR's "
+    "plans), training (from scratch, supervised) and execution, on `data=dense`'s test splits",
+)
+
+
+MAZES_STUDY = CommunicationStudy(
+    "comm_mazes",
+    "Communication in crowded mazes",
+    "with the same observation (the cost-to-go channel), data (`data=maze_crowds_lns`: "
+    "LaCAM's plans refined by LNS, 32 and 48 robots in tokf's 20x20 mazes), training (from "
+    "scratch, supervised) and execution, on POGEMA's mazes with start/goal seeds other "
+    "than the test episodes' (tokf's world, every team size a column)",
+)
+
+
+COMMUNICATION_STUDIES = [DENSE_STUDY, MAZES_STUDY]

@@ -178,19 +178,44 @@ def load_evaluations(eval_dir: str | Path, eval_data: str) -> pd.DataFrame:
 def summarize_cases(cases: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     """SPEC §5 per group: success rate; flowtime increase over successful cases (and all,
     failed robots charged T_max); and the fraction of robots on their goal at the end, which
-    still ranks methods where every one fails some robot in every case."""
+    still ranks methods where every one fails some robot in every case.
+
+    ``flowtime_increase_optimal`` is the increase over the successful cases whose reference is
+    proved optimal (``reference_optimal``), ``flowtime_increase_bounded`` over the others with a
+    reference (bounded-suboptimal: the increase understates the planner's), and
+    ``reference_optimal_share`` the share of cases with a reference whose reference is optimal.
+    Results older than the ``reference_optimal`` column say it through ``reference_solver``
+    (``cbs``: optimal, another solver: not); older than both, it is unknown: such cases count in
+    neither split nor the share (NaN where a group has none)."""
     cases = cases.copy()
     cases["on_goal"] = cases["agents_on_goal"] / cases["num_agents"]
     has_reference = cases["flowtime_opt"].fillna(0) > 0
     increase = (cases["flowtime"] - cases["flowtime_opt"]) / cases["flowtime_opt"]
     cases["increase"] = increase.where(has_reference & cases["success"])
     cases["increase_all"] = increase.where(has_reference)
+    # 1.0 / 0.0 per case, NaN where unknown: reference_optimal where written, else cbs in
+    # reference_solver (CBS returns proved optima only; another solver's plan is not one).
+    optimal = pd.Series(np.nan, index=cases.index)
+    if "reference_solver" in cases:
+        solver = cases["reference_solver"].astype("string").fillna("").str.strip()
+        optimal[solver != ""] = (solver[solver != ""] == "cbs").astype(float)
+    if "reference_optimal" in cases:
+        words = {"true": 1.0, "1": 1.0, "1.0": 1.0, "false": 0.0, "0": 0.0, "0.0": 0.0}
+        written = cases["reference_optimal"].map(lambda v: words.get(str(v).strip().lower()))
+        optimal = written.astype(float).where(written.notna(), optimal)
+    optimal = optimal.where(has_reference)
+    cases["increase_optimal"] = cases["increase"].where(optimal == 1.0)
+    cases["increase_bounded"] = cases["increase"].where(optimal == 0.0)
+    cases["reference_is_optimal"] = optimal
     grouped = cases.groupby(by)
     return pd.DataFrame(
         {
             "success_rate": grouped["success"].mean(),
             "flowtime_increase": grouped["increase"].mean(),
             "flowtime_increase_all": grouped["increase_all"].mean(),
+            "flowtime_increase_optimal": grouped["increase_optimal"].mean(),
+            "flowtime_increase_bounded": grouped["increase_bounded"].mean(),
+            "reference_optimal_share": grouped["reference_is_optimal"].mean(),
             "robots_on_goal": grouped["on_goal"].mean(),
             "cases": grouped.size(),
         }
@@ -261,7 +286,12 @@ def decrease_rate(summary: pd.DataFrame, column: str, train_setting) -> pd.DataF
     return rates.loc[method_order(rates.index)]
 
 
-COMPARED = {"success_rate": "SR", "flowtime_increase": "FI", "robots_on_goal": "on goal"}
+COMPARED = {
+    "success_rate": "SR",
+    "flowtime_increase": "FI",
+    "flowtime_increase_optimal": "FI opt",  # over the references proved optimal alone
+    "robots_on_goal": "on goal",
+}
 
 
 def comparison_table(summary: pd.DataFrame) -> pd.DataFrame:

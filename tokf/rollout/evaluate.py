@@ -14,6 +14,7 @@ import glob
 import io
 import json
 import logging
+import math
 from collections import defaultdict
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -56,6 +57,12 @@ RESULT_COLUMNS = (
     *Execution().columns(),
     "reference_solver",  # who planned flowtime_opt / makespan_opt: cbs (optimal), ecbs, lacam
     "flowtime_lower_bound",  # sum of each agent's shortest-path length, others ignored
+    # Whether flowtime_opt is proved optimal (CBS's, or a plan meeting a proved lower bound),
+    # and the ratio to the optimum it is proved within: 1.0 where optimal, else the least of
+    # the solver's guarantee (ECBS's weight) and flowtime_opt over the best lower bound proved
+    # (CBS's where it gave up, else flowtime_lower_bound). Both blank where there is none.
+    "reference_optimal",
+    "reference_bound",
 )
 HORIZON_FACTOR = 3  # T_max = 3 T*
 AUTO_SOLVER = "auto"  # the reference solver that fits the instance (solve_fitting)
@@ -87,6 +94,9 @@ class EvalCase:
     max_steps: int
     expert_plan: np.ndarray | None = None  # T x N x 2
     reference_solver: str = ""  # the solver of the reference plan ("": none solved it)
+    # The ratio to the optimum the reference's solver proved (1.0: optimal; ECBS: its weight or
+    # better; inf: none, as LaCAM's); see reference_bound.
+    reference_guarantee: float = math.inf
 
     @property
     def num_agents(self) -> int:
@@ -97,6 +107,25 @@ class EvalCase:
         """The sum of the agents' shortest-path lengths, the others ignored; computed when
         first asked (results rows), not for every case a training run loads."""
         return int(shortest_path_lengths(self.obstacles, self.starts, self.goals).sum())
+
+    @property
+    def reference_bound(self) -> float | None:
+        """The ratio to the optimal sum of costs the reference ``flowtime_opt`` is proved
+        within: the least of its solver's guarantee and ``flowtime_opt`` over the
+        shortest-path lower bound (1.0: proved optimal); None without a reference."""
+        if self.flowtime_opt is None:
+            return None
+        if self.reference_guarantee <= 1.0 or self.flowtime_opt == 0:
+            return 1.0
+        lower = self.flowtime_lower_bound
+        ratio = self.flowtime_opt / lower if lower > 0 else math.inf
+        return max(1.0, min(float(self.reference_guarantee), ratio))
+
+    @property
+    def reference_optimal(self) -> bool | None:
+        """Whether the reference is proved optimal; None without a reference."""
+        bound = self.reference_bound
+        return None if bound is None else bound == 1.0
 
 
 def cases_from_split(
@@ -127,9 +156,21 @@ def eval_cases(cases: CaseSet, protocol: str = "tokf") -> list[EvalCase]:
             max_steps=horizon(int(cases.makespan[case]), cases.num_agents, protocol),
             expert_plan=cases.joint_path(case),
             reference_solver=cases.solver_name(case),
+            reference_guarantee=dataset_guarantee(cases, case),
         )
         for case in range(len(cases))
     ]
+
+
+def dataset_guarantee(cases: CaseSet, case: int) -> float:
+    """The ratio to the optimum a dataset case's plan is proved within by its solver: 1.0 where
+    the dataset marks it optimal (CBS's), else the bound its shard records (ECBS's weight; inf
+    for LaCAM, RHCR)."""
+    if cases.optimal[case]:
+        return 1.0
+    if cases.suboptimality_bound is None:
+        return math.inf
+    return float(cases.suboptimality_bound[case])
 
 
 def cases_from_scen(
@@ -149,9 +190,11 @@ def cases_from_scen(
     shortest-path distance (the makespan's lower bound) for T*. ``map_file`` replaces the map
     each scenario names (by default the ``.map`` beside it); ``fallback`` (e.g. ``ecbs``) is
     tried where ``solver`` gives up. ``solver="auto"`` fits the instance
-    (:func:`tokf.expert.solve_fitting`: CBS's optimum where CBS can finish, LaCAM's plan beyond).
+    (:func:`tokf.expert.solve_fitting`: CBS's optimum where CBS can finish within a budget
+    scaled to the team, ECBS's bounded plan beyond, else LaCAM's shortened by LNS). Each case
+    records what is proved of its reference (``reference_optimal``, ``reference_bound``).
     """
-    from tokf.expert import SolverError, solve_fitting, solve_with_fallback
+    from tokf.expert import SolverError, proven, solve_fitting, solve_with_fallback
     from tokf.world import pad_paths
 
     paths = sorted(glob.glob(pattern, recursive=True))
@@ -162,6 +205,7 @@ def cases_from_scen(
         instance = read_scen(path, num_agents, map_path=map_file)
         makespan = flowtime = plan = None
         reference_solver = ""
+        guarantee = math.inf
         try:
             if solver == AUTO_SOLVER:
                 solution = solve_fitting(instance, time_limit=time_limit)
@@ -174,6 +218,7 @@ def cases_from_scen(
             makespan, flowtime = solution.makespan, solution.sum_of_costs
             plan = pad_paths(solution.paths)
             reference_solver = solution.solver
+            guarantee = proven(solution).suboptimality_bound
         lengths = shortest_path_lengths(instance.grid.obstacles, instance.starts, instance.goals)
         reference = makespan if makespan is not None else int(lengths.max())
         result.append(
@@ -189,6 +234,7 @@ def cases_from_scen(
                 max_steps=horizon(reference, num_agents, protocol),
                 expert_plan=plan,
                 reference_solver=reference_solver,
+                reference_guarantee=guarantee,
             )
         )
     return result
@@ -290,10 +336,29 @@ def result_rows(
                 "flowtime_latched": outcome.flowtime_latched,
                 "reference_solver": case.reference_solver,
                 "flowtime_lower_bound": case.flowtime_lower_bound,
+                **reference_columns(case),
                 **(constants or {}),
             }
         )
     return rows
+
+
+def reference_columns(case: EvalCase) -> dict:
+    """``reference_optimal`` and ``reference_bound`` of a case (blank without a reference)."""
+    bound = case.reference_bound
+    if bound is None:
+        return {"reference_optimal": "", "reference_bound": ""}
+    return {"reference_optimal": bound == 1.0, "reference_bound": round(bound, 6)}
+
+
+def reference_is_optimal(row: dict) -> bool | None:
+    """A row's ``reference_optimal`` as a bool (as written, or read back from a CSV); None
+    where unknown (blank, or a row older than the column)."""
+    value = row.get("reference_optimal", "")
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    text = str(value).strip().lower()
+    return {"true": True, "1": True, "false": False, "0": False}.get(text)
 
 
 def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
@@ -301,6 +366,12 @@ def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
 
     Under ``protocol="li"`` they are Li et al.'s: latched success, first-arrival flowtime.
     Both success rates are given either way (``success_rate_strict``, ``success_rate_latched``).
+    ``flowtime_increase`` is over every successful case with a reference; it splits into
+    ``flowtime_increase_optimal`` (references proved optimal) and ``flowtime_increase_bounded``
+    (the others: an increase over a longer plan than the optimum understates the planner's);
+    ``reference_optimal_share`` is the share of cases with a reference whose reference is
+    optimal, ``reference_bound_max`` the largest ratio to the optimum a reference is proved
+    within (1.0: all optimal). Rows that do not say (older than the columns) count in neither.
     """
     success = "success_latched" if protocol == "li" else "success"
     flowtime = "flowtime_latched" if protocol == "li" else "flowtime"
@@ -309,6 +380,19 @@ def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
         with_reference = [r for r in subset if r["flowtime_opt"]]
         successful = [r for r in with_reference if r[success]]
         increase = [(r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"] for r in successful]
+        known = [(r, reference_is_optimal(r)) for r in with_reference]
+        known = [(r, optimal) for r, optimal in known if optimal is not None]
+        increase_optimal = [
+            (r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"]
+            for r, optimal in known
+            if optimal and r[success]
+        ]
+        increase_bounded = [
+            (r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"]
+            for r, optimal in known
+            if not optimal and r[success]
+        ]
+        bounds = [float(r["reference_bound"]) for r, _ in known if r.get("reference_bound") != ""]
         increase_all = [
             (r[flowtime] - r["flowtime_opt"]) / r["flowtime_opt"] for r in with_reference
         ]
@@ -328,6 +412,16 @@ def summarize(rows: list[dict], protocol: str = "tokf") -> dict:
             else 0.0,
             "flowtime_increase": float(np.mean(increase)) if increase else None,
             "flowtime_increase_all": float(np.mean(increase_all)) if increase_all else None,
+            "flowtime_increase_optimal": float(np.mean(increase_optimal))
+            if increase_optimal
+            else None,
+            "flowtime_increase_bounded": float(np.mean(increase_bounded))
+            if increase_bounded
+            else None,
+            "reference_optimal_share": float(np.mean([optimal for _, optimal in known]))
+            if known
+            else None,
+            "reference_bound_max": max(bounds) if bounds else None,
             # Beyond CBS's reach the reference is not optimal: flowtime over the lower bound.
             "flowtime_over_lower_bound": float(np.mean(over_bound)) if over_bound else None,
             "cases": len(subset),
@@ -501,9 +595,7 @@ def evaluate_policy(
     if not instances:
         raise ValueError("instances= is required (a split folder or a .scen glob), or suite=")
     # Load the policy first: a bad name or checkpoint fails before any expert work.
-    policy, loaded = open_policy(
-        policy, execution, seed, device, eval_sampling, zoo_dir, planner
-    )
+    policy, loaded = open_policy(policy, execution, seed, device, eval_sampling, zoo_dir, planner)
     resident_memory_mb(reset_peak=True)
     cases = load_cases(
         instances, num_agents, expert_solver, expert_time_limit, progress, protocol, expert_fallback
@@ -525,9 +617,7 @@ def evaluate_policy(
             # The rollout's cost: seconds per step of a case (batch_size=1 for one case's own),
             # and the process's peak resident memory during the evaluation, imports included
             # (a process reused by a launcher starts from what it already holds).
-            "seconds_per_step": float(
-                np.median([o.runtime_s / max(o.steps, 1) for o in outcomes])
-            ),
+            "seconds_per_step": float(np.median([o.runtime_s / max(o.steps, 1) for o in outcomes])),
             "peak_rss_mb": resident_memory_mb(peak=True),
         },
         constants=columns,
