@@ -14,3 +14,4 @@ make_way: null          # true (with swap): a pushed robot steps out of its push
 distance_weight: null  # w >= 0: rank by log-probability minus w x each move's BFS distance to the goal
 repair_after: null     # n > 0 (pibt): robots not closer to their goals for n steps plan with their neighbours (windowed PBS)
 progress_priority: null # w >= 0 (pibt): priority + w x the robot's probability of a move closer to its goal
+traffic_weight: null   # w >= 0: rank by distances under traffic prices (crowds, flow against): tokf.world.guidance

@@ -14,3 +14,4 @@ make_way: false
 distance_weight: 0.0
 repair_after: 0
 progress_priority: 0.0
+traffic_weight: 0.0

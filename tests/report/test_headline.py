@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tokf.report.headline import COLUMNS, MEASURED, load_headline
+from tokf.report.headline import COLUMNS, MEASURED, OPTIONAL, load_headline
 from tokf.report.report import build_report, every_page
 from tokf.rollout.execution import Execution
 from tokf.rollout.policy import PLANNERS
@@ -90,7 +90,10 @@ def own_execution(policy: str) -> Execution:
 
 def test_committed_headline_commands_run_the_execution_each_row_names():
     rows = load_headline(DATA / "headline.csv")
-    assert list(rows.columns) == list(COLUMNS)
+    assert list(rows.columns) == [*COLUMNS, *OPTIONAL]
+    errors = pd.to_numeric(rows["stderr"].replace("", None))  # a number where measured
+    assert (errors.dropna() >= 0).all()
+    assert (rows.loc[errors.notna(), "source"] == MEASURED).all()
     assert not rows.duplicated(["suite", "method", "execution", "num_agents", "metric"]).any()
     pd.to_numeric(rows["value"])  # every value a number
     measured = rows[rows["source"] == MEASURED]

@@ -1,7 +1,8 @@
 """The headline results: committed data files (``docs/data/headline.csv``) as Markdown tables.
 
 ``headline.csv`` holds one row per suite, method, execution, number of agents and metric:
-``suite, method, execution, num_agents, metric, value, source, command``. ``value`` is kept
+``suite, method, execution, num_agents, metric, value, source, command`` and, where measured,
+``stderr`` (the value's standard error: the front page's verdicts read it). ``value`` is kept
 as written (the precision it was stated with); ``source`` is ``measured`` for tokf's own rows,
 whose ``command`` measures them, or says where a published row is from. A second file
 (``headline_suites.csv``: ``suite, title, setting``) says what each suite is.
@@ -17,6 +18,7 @@ from tokf.io import markdown_table
 from tokf.report.results import method_label
 
 COLUMNS = ("suite", "method", "execution", "num_agents", "metric", "value", "source", "command")
+OPTIONAL = ("stderr",)  # the value's standard error, where it was measured (blank: unknown)
 MEASURED = "measured"
 
 
@@ -26,6 +28,9 @@ def load_headline(path: str | Path) -> pd.DataFrame:
     missing = set(COLUMNS) - set(rows.columns)
     if missing:
         raise ValueError(f"{path}: missing columns {sorted(missing)}")
+    for column in OPTIONAL:
+        if column not in rows:
+            rows[column] = ""
     return rows
 
 

@@ -47,6 +47,13 @@ way to word it. The settings:
   [0, 1) (in one-shot MAPF every robot not yet home has the same clock, so the tie-break alone
   orders them): from w = 1 a sure step home outweighs any tie-break, w = 4 outweighs four
   steps of the clock. What the robot's own scores say: the decision stays decentralized.
+- ``traffic_weight`` (w >= 0): every distance a ranking reads (PIBT's, the distance bias's,
+  a looping robot's greedy one) becomes the distance under traffic prices
+  (:class:`tokf.world.guidance.TrafficGuidance`: entering a cell costs ``1 + w`` times its
+  recent occupancy plus the recent flow the other way), so robots spread over the ways home of
+  about equal length and run with the flow. The prices read every robot's cell and step: live
+  flow counts, global (on a floor, messages); swap, make way and the repair keep the BFS
+  distances.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``. In
@@ -68,6 +75,7 @@ from tokf.rollout.base import BatchAxisPolicy, case_rngs
 from tokf.rollout.repair import LocalRepair
 from tokf.world.fields import GoalFields
 from tokf.world.grid import ACTIONS, FAR, IDLE, UNREACHABLE, valid_targets
+from tokf.world.guidance import TrafficGuidance
 from tokf.world.pibt import initial_priorities, pibt_moves, swap_guides, update_priorities
 from tokf.world.turning import (
     HEADING_MOVES,
@@ -101,6 +109,7 @@ class Execution:
     distance_weight: float = 0.0
     repair_after: int = 0
     progress_priority: float = 0.0
+    traffic_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -142,6 +151,8 @@ class Execution:
             )
         if not self.progress_priority >= 0:
             raise ValueError(f"progress_priority must be >= 0, got {self.progress_priority}")
+        if not self.traffic_weight >= 0:
+            raise ValueError(f"traffic_weight must be >= 0, got {self.traffic_weight}")
         if self.progress_priority and self.shield != "pibt":
             raise ValueError(
                 f"progress_priority is an option of shield='pibt', got shield={self.shield!r}"
@@ -182,6 +193,8 @@ class Execution:
             parts.append(f"repair {self.repair_after}")
         if self.progress_priority:
             parts.append(f"progress priority x{self.progress_priority:g}")
+        if self.traffic_weight:
+            parts.append(f"traffic x{self.traffic_weight:g}")
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -286,6 +299,7 @@ class ScoredPolicy(BatchAxisPolicy):
             or execution.distance_weight > 0
             or execution.repair_after > 0
             or execution.progress_priority > 0
+            or execution.traffic_weight > 0
         )
         if self._reads_fields() or needed:
             self.fields = GoalFields(obstacles, goals)
@@ -301,6 +315,11 @@ class ScoredPolicy(BatchAxisPolicy):
             self._epsilon = initial_priorities(goals.shape[1], self._rngs)
             self._priorities = self._epsilon.copy()
         self._guides = swap_guides(self.fields) if self.execution.swap else None
+        self._traffic = (
+            TrafficGuidance(obstacles, execution.traffic_weight)
+            if execution.traffic_weight
+            else None
+        )
         self._repair = (
             LocalRepair(obstacles, goals.shape[1], execution.repair_after)
             if execution.repair_after
@@ -360,6 +379,7 @@ class ScoredPolicy(BatchAxisPolicy):
         break equal ones), ``-inf`` for moves into obstacles or off the map."""
         distance = self._move_distances(positions)
         reachable = valid_targets(self.obstacles, positions) & (distance >= 0)
+        distance = distance + self._traffic_premium(positions, np.where(reachable, distance, FAR))
         return np.where(reachable, -(distance + 0.5 * ties), -np.inf)
 
     def _move_distances(self, positions: np.ndarray, far: int = UNREACHABLE) -> np.ndarray:
@@ -367,6 +387,16 @@ class ScoredPolicy(BatchAxisPolicy):
         for moves off the map, into obstacles or to cells that cannot reach the goal)."""
         target = positions[..., None, :] + ACTIONS
         return self.fields.at(target[..., 0], target[..., 1], far=far)
+
+    def _traffic_premium(self, positions: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        """``B x N x 5``: what the traffic prices add to each move's distance home (its
+        distance under them minus ``distance``, its BFS distance); 0 without traffic guidance
+        and for moves ranked last anyway (``distance`` FAR)."""
+        if self._traffic is None:
+            return np.zeros(distance.shape)
+        target = positions[..., None, :] + ACTIONS
+        priced = self._traffic.at(self.goals, target[..., 0], target[..., 1])
+        return np.where((distance >= FAR) | (priced >= FAR), 0.0, priced - distance)
 
     def _turning_costs(self, positions: np.ndarray, distance: np.ndarray) -> np.ndarray:
         """``B x N x 5``: each move's steps to the goal for a turning robot, over (cell,
@@ -391,8 +421,10 @@ class ScoredPolicy(BatchAxisPolicy):
         turning robots its steps to the goal over (cell, orientation) states
         (:meth:`_turning_costs`)."""
         distance = self._move_distances(positions, far=FAR)
+        premium = self._traffic_premium(positions, distance)
         if self.orientations is not None:  # a turning robot's steps home include its turns
             distance = self._turning_costs(positions, distance)
+        distance = distance + premium
         shifted = scores - scores.max(-1, keepdims=True)
         log_probs = shifted - np.log(np.exp(shifted).sum(-1, keepdims=True))
         return log_probs - self.execution.distance_weight * distance
@@ -423,6 +455,8 @@ class ScoredPolicy(BatchAxisPolicy):
                 guide.refresh(index)
         if self._repair is not None:
             self._repair.keep(cases)
+        if self._traffic is not None:
+            self._traffic.keep(cases)
         self._keep(cases)
         return True
 
@@ -430,6 +464,8 @@ class ScoredPolicy(BatchAxisPolicy):
         """Subset what ``_prepare`` computed per case (nothing by default)."""
 
     def _act(self, positions: np.ndarray) -> np.ndarray:
+        if self._traffic is not None:
+            self._traffic.observe(positions)
         scores = np.asarray(self._scores(positions), dtype=np.float64)
         execution = self.execution
         if execution.distance_weight:

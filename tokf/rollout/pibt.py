@@ -27,10 +27,12 @@ class PibtPolicy(ScoredPolicy):
     def _scores(self, positions: np.ndarray) -> np.ndarray:
         num_agents = positions.shape[1]
         distance = self._move_distances(positions, far=FAR)
+        premium = self._traffic_premium(positions, distance)  # 0 without traffic guidance
         ties = np.stack([rng.random((num_agents, len(ACTIONS))) for rng in self._rngs])
         if self.orientations is None:
-            return -(distance + 0.5 * ties)
+            return -(distance + premium + 0.5 * ties)
         # Turning: the steps home first; among equal ones the move whose cell is closer (a
         # step home before a wait: a turn can be taken later at no cost), then at random.
         closer = np.clip(distance - distance[..., IDLE, None], -1, 1) + 1  # 0, 1 or 2
-        return -(self._turning_costs(positions, distance) + 0.25 * closer + 0.2 * ties)
+        steps = self._turning_costs(positions, distance) + premium
+        return -(steps + 0.25 * closer + 0.2 * ties)

@@ -100,8 +100,18 @@ def _centralized(method: str) -> bool:
 
 def learned_decentralized(series: Series) -> bool:
     """A planner that learned something and decides from each robot's window (not PIBT's
-    distances, not a planner of every robot at once)."""
-    return series.method not in WITHOUT_LEARNING and not _centralized(series.method)
+    distances, not a planner of every robot at once, not one reading global traffic prices)."""
+    return (
+        series.method not in WITHOUT_LEARNING
+        and not _centralized(series.method)
+        and not guided(series)
+    )
+
+
+def guided(series: Series) -> bool:
+    """A planner ranking by distances under traffic prices (``traffic_weight``): its robots
+    decide each for itself, from prices that read every robot's cell and step (global)."""
+    return "traffic x" in series.execution
 
 
 def best_of(
@@ -322,53 +332,55 @@ def lifelong_block(inputs: Inputs, prefix: str = "") -> Section | None:
     by_suite, suites = loaded
     present = list(by_suite)
     best = best_of(by_suite, learned_decentralized, everywhere=False)
-    drawn, sentences = {}, []
+    best_guided = best_of(by_suite, guided, everywhere=False)
     titles = {s: _suite_title(suites, s).removeprefix("POGEMA lifelong (LMAPF), ") for s in present}
+    drawn, sentences, largest, pairs = {}, [], {}, []
     for suite in present:
         if suite not in best:
             continue
         series = by_suite[suite]
-        learned = best[suite]
+        learned, prices = best[suite], best_guided.get(suite)
         baseline = without_learning(series, learned)
-        chosen = [learned, baseline, series.get(GREEDY_PIBT), series.get(TOKF_RHCR)]
+        chosen = [prices, learned, baseline, series.get(GREEDY_PIBT), series.get(TOKF_RHCR)]
         chosen += [series.get((name, "")) for name in PUBLISHED_LIFELONG]
         drawn[suite] = list({s.key: s for s in chosen if s is not None}.values())
-        n = int(max(learned.values.index))
-        value = learned.at(n)
-        words = [f"{titles[suite]}, {n} robots: **{learned.label}** {number(*value)} goals a step"]
+        n = largest[suite] = int(max(learned.values.index))
+        ours = [
+            s for s in drawn[suite] if s.values.attrs.get("measured") and not _centralized(s.method)
+        ]
+        top = max(ours, key=lambda s: s.at(n)[0])
+        words = [f"{titles[suite]} ({n} robots): **{top.label}**, {number(*top.at(n))}"]
         for name, other in (
-            ("the same execution without learning", baseline),
-            ("tokf's RHCR (centralized)", series.get(TOKF_RHCR)),
-            ("the published RHCR", series.get(("RHCR", ""))),
             ("Follower", series.get(("Follower", ""))),
+            ("tokf's RHCR", series.get(TOKF_RHCR)),
         ):
             if other is not None and not math.isnan(other.at(n)[0]):
-                ratio = value[0] / other.at(n)[0] - 1
-                words.append(f"{ratio:+.1%} over {name} ({number(other.at(n)[0])})")
-        sentences.append(words[0] + " (" + "; ".join(words[1:]) + ")")
+                words.append(f"{top.at(n)[0] / other.at(n)[0] - 1:+.0%} against {name}")
+        sentences.append(words[0] + " (" + ", ".join(words[1:]) + ")")
+        if baseline is not None:
+            for m in learned.values.index:
+                pairs.append((f"{titles[suite]} {m}", difference(learned.at(m), baseline.at(m))))
     if not drawn:
         return None
-    pairs = []
-    for suite in drawn:
-        baseline = without_learning(by_suite[suite], best[suite])
-        if baseline is not None:
-            for n in best[suite].values.index:
-                pairs.append((f"{suite} {n}", difference(best[suite].at(n), baseline.at(n))))
     stem = "front_pogema_lifelong"
     figure = series_figure(
         drawn, titles, "throughput (goals a step)", "POGEMA lifelong: throughput"
     )
-    text = "At the largest teams, " + "; ".join(sentences) + "."
+    text = "The best tokf planner at the largest team: " + "; ".join(sentences) + "."
     if pairs:
         text += (
-            " The best decentralized planner against the same execution without learning: "
-            f"{tally(pairs)}."
+            " The best decentralized learned planner against the same execution without "
+            f"learning: {tally(pairs)}."
         )
+    table = _largest_table(drawn, largest, titles)
     return Section(
         "## POGEMA lifelong: throughput\n\n"
         + text
-        + " The best decentralized planner is each suite's best measured row that plans from "
-        "each robot's window (RHCR plans every robot at once).\n\n"
+        + " Goals reached a step, ± the standard error where measured. Decentralized: each "
+        "robot decides from its window (RHCR plans every robot at once; traffic prices read "
+        "every robot's cell and step, global counts, though each robot decides alone).\n\n"
+        + table
+        + "\n\n"
         + image_links([stem], "POGEMA lifelong throughput", prefix)
         + "\n",
         figures={stem: figure},
@@ -542,15 +554,16 @@ def lorr_block(inputs: Inputs, prefix: str = "") -> Section | None:
         f"{len(best)} instances run ({int((best >= 0.8).sum())} at 0.8 or more; best "
         f"{best.idxmax()}, worst {best.idxmin()})."
     )
-    learned = [c for c in ratios.columns if not c.startswith(NO_LEARNING_LABEL)]
-    plain = [c for c in ratios.columns if c.startswith(NO_LEARNING_LABEL)]
-    if learned and plain:
-        gain = ratios[learned[0]] - ratios[plain[0]]
-        gain = gain.dropna()
+    for learned in [c for c in ratios.columns if not c.startswith(NO_LEARNING_LABEL)]:
+        execution = learned.partition(" · ")[2]
+        plain = f"{NO_LEARNING_LABEL} · {execution}"
+        if plain not in ratios:
+            continue
+        gain = (ratios[learned] - ratios[plain]).dropna()
         text += (
-            f" {learned[0]} against {plain[0]}: higher on {int((gain > 0).sum())} of "
-            f"{len(gain)} instances, lower on {int((gain < 0).sum())} (one run each: no "
-            "standard error)."
+            f" {learned} against the same execution without learning: higher on "
+            f"{int((gain > 0).sum())} of {len(gain)} instances, lower on "
+            f"{int((gain < 0).sum())} (one run each: no standard error)."
         )
     over = int(rows["steps_over_limit"].fillna(0).sum())
     text += f" Steps over the one-second limit: {over}."
