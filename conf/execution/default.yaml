@@ -15,3 +15,4 @@ distance_weight: null  # w >= 0: rank by log-probability minus w x each move's B
 repair_after: null     # n > 0 (pibt): robots not closer to their goals for n steps plan with their neighbours (windowed PBS)
 progress_priority: null # w >= 0 (pibt): priority + w x the robot's probability of a move closer to its goal
 traffic_weight: null   # w >= 0: rank by distances under traffic prices (crowds, flow against): tokf.world.guidance
+traffic_local: null    # true (with traffic_weight): the prices of what the robot's communication component knows

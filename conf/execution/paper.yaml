@@ -15,3 +15,4 @@ distance_weight: 0.0
 repair_after: 0
 progress_priority: 0.0
 traffic_weight: 0.0
+traffic_local: false

@@ -80,7 +80,9 @@ def test_differences_count_only_beyond_two_standard_errors():
     assert judged(difference((0.9, 0.01), (0.8, 0.01))).endswith("beyond 2 SE")
     assert judged(difference((0.81, 0.02), (0.8, 0.02))).endswith("within noise")
     pairs = [("a", (0.1, 0.01)), ("b", (-0.1, 0.01)), ("c", (0.0, 0.01)), ("d", (0.01, 0.01))]
-    assert tally(pairs) == "above beyond 2 SE at a; below beyond 2 SE at b; within noise at 2 of 4"
+    assert tally(pairs).startswith(
+        "above beyond 2 SE at a; below beyond 2 SE at b; within noise at 2 of 4 (unpaired"
+    )
     assert "no standard errors" in tally([("a", (0.1, math.nan))])
 
 

@@ -73,3 +73,21 @@ def test_a_rollout_with_traffic_is_valid_and_changes_moves():
     assert "traffic x2" in Execution(shield="pibt", traffic_weight=2).label()
     with pytest.raises(ValueError, match="traffic_weight"):
         Execution(traffic_weight=-1)
+
+
+def test_local_prices_know_only_what_the_robots_component_knows():
+    # one row of 30 cells; robot 0 heads west from the east end, robot 1 and 2 stand still at
+    # the west end, out of robot 0's communication radius (7) but within each other's
+    obstacles = np.zeros((1, 1, 30), dtype=bool)
+    positions = np.array([[[0, 29], [0, 1], [0, 2]]])
+    goals = np.array([[[0, 0], [0, 0], [0, 0]]])
+    rows, cols = np.zeros((1, 3, 1), dtype=np.int64), np.full((1, 3, 1), 3)
+    seen = {}
+    for local in (False, True):
+        guidance = TrafficGuidance(obstacles, weight=1.0, local=local)
+        for _ in range(MEMORY_STEPS):
+            guidance.observe(positions)
+        seen[local] = guidance.at(goals, rows, cols)[0, :, 0]  # from cell 3 to cell 0
+    assert seen[False][0] > 3.5  # the global prices count the crowd on cells 1 and 2
+    assert seen[True][0] == pytest.approx(3.0)  # robot 0 hears nothing of it
+    assert seen[True][1] == pytest.approx(seen[False][1])  # robot 1's component is the crowd

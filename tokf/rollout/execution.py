@@ -52,7 +52,9 @@ way to word it. The settings:
   (:class:`tokf.world.guidance.TrafficGuidance`: entering a cell costs ``1 + w`` times its
   recent occupancy plus the recent flow the other way), so robots spread over the ways home of
   about equal length and run with the flow. The prices read every robot's cell and step: live
-  flow counts, global (on a floor, messages); swap, make way and the repair keep the BFS
+  flow counts, global (on a floor, messages); with ``traffic_local`` only what the robot's
+  component of the communication graph knows (its robots' cells and steps, relayed hop by hop
+  within the communication radius): decentralized. Swap, make way and the repair keep the BFS
   distances.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
@@ -110,6 +112,7 @@ class Execution:
     repair_after: int = 0
     progress_priority: float = 0.0
     traffic_weight: float = 0.0
+    traffic_local: bool = False
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -153,6 +156,8 @@ class Execution:
             raise ValueError(f"progress_priority must be >= 0, got {self.progress_priority}")
         if not self.traffic_weight >= 0:
             raise ValueError(f"traffic_weight must be >= 0, got {self.traffic_weight}")
+        if self.traffic_local and not self.traffic_weight:
+            raise ValueError("traffic_local is an option of traffic_weight (w > 0): set it")
         if self.progress_priority and self.shield != "pibt":
             raise ValueError(
                 f"progress_priority is an option of shield='pibt', got shield={self.shield!r}"
@@ -194,7 +199,9 @@ class Execution:
         if self.progress_priority:
             parts.append(f"progress priority x{self.progress_priority:g}")
         if self.traffic_weight:
-            parts.append(f"traffic x{self.traffic_weight:g}")
+            parts.append(
+                f"traffic x{self.traffic_weight:g}" + (" local" if self.traffic_local else "")
+            )
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -316,7 +323,7 @@ class ScoredPolicy(BatchAxisPolicy):
             self._priorities = self._epsilon.copy()
         self._guides = swap_guides(self.fields) if self.execution.swap else None
         self._traffic = (
-            TrafficGuidance(obstacles, execution.traffic_weight)
+            TrafficGuidance(obstacles, execution.traffic_weight, execution.traffic_local)
             if execution.traffic_weight
             else None
         )

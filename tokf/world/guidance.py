@@ -11,24 +11,31 @@ al. (AAAI 2024) and of Follower's crowd-avoiding costs, without any optimisation
 follow the robots.
 
 :class:`TrafficGuidance` keeps them for a batch of cases and answers distances to each robot's
-goal under them, searched (Dijkstra, SciPy's) for every distinct goal of a case from the whole
-map, again every :data:`REFRESH_STEPS` steps. What it reads is global: every robot's cell and
-last step (live flow counts, which a real floor would send as messages; the map itself is
-static and known). It suits floors of up to some thousands of cells times goals
-(:data:`MAX_TABLE`); beyond, it says so.
+goal under them, searched (Dijkstra, SciPy's) for every distinct goal from the whole map, again
+every :data:`REFRESH_STEPS` steps. Who knows the counts:
 
-Plain NumPy and SciPy.
+- ``local=False``: every robot's cell and step, on the whole floor (global: live flow counts a
+  real floor would send to every robot);
+- ``local=True``: only the robots a robot can reach through the communication graph (robots
+  within ``comm_radius`` of each other, relayed hop by hop): each connected component of the
+  graph prices the floor from its own robots' last :data:`HISTORY_STEPS` steps, and its robots
+  read fields searched under those prices. What a robot does not hear of counts as empty.
+
+It suits floors of up to some thousands of cells times goals (:data:`MAX_TABLE`); beyond, it
+says so. Plain NumPy and SciPy.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from tokf.world.grid import FAR
+from tokf.world.observe import communication_graph
 
-MEMORY_STEPS = 16  # the exponential averages' horizon: occupancy and flow of the recent past
+MEMORY_STEPS = 16  # the averages' horizon: occupancy and flow of the recent past
+HISTORY_STEPS = 48  # local prices: the steps of each robot's past that count ((15/16)^48 ~ 5 %)
 REFRESH_STEPS = 4  # steps between searches of the fields under the latest prices
 MAX_TABLE = 50_000_000  # distinct goals x cells a case may hold (float32: 200 MB)
 # The four moves as (row, column) steps, and the one that undoes each.
@@ -39,60 +46,83 @@ BACK = np.array([2, 3, 0, 1])
 class TrafficGuidance:
     """Distances to the goals under traffic prices (the module's docstring) for ``B`` cases.
 
-    ``obstacles`` ``B x H x W``; ``weight`` the ``w`` of the prices (0: the BFS distances).
+    ``obstacles`` ``B x H x W``; ``weight`` the ``w`` of the prices (0: the BFS distances);
+    ``local``: each robot prices the floor from what its communication component knows.
     :meth:`observe` takes each step's positions; :meth:`at` reads distances."""
 
-    def __init__(self, obstacles: np.ndarray, weight: float) -> None:
+    def __init__(
+        self, obstacles: np.ndarray, weight: float, local: bool = False, comm_radius: float = 7.0
+    ) -> None:
         if not weight >= 0:
             raise ValueError(f"traffic weight must be >= 0, got {weight}")
         self.obstacles = np.asarray(obstacles, dtype=bool)
         self.weight = float(weight)
+        self.local = bool(local)
+        self.comm_radius = float(comm_radius)
         batch, height, width = self.obstacles.shape
-        self.occupancy = np.zeros((batch, height, width))
+        self.occupancy = np.zeros((batch, height, width))  # global: the averages themselves
         self.flow = np.zeros((batch, 4, height, width))  # robots leaving each cell each way
+        self._history: np.ndarray | None = None  # local: B x HISTORY_STEPS x N x 2, newest first
         self._previous: np.ndarray | None = None
         self._steps = 0
-        self._tables: list[dict[int, np.ndarray]] = [{} for _ in range(batch)]  # goal -> field
         self._stale = True
-        # every (cell, move) whose target is a free cell of the map, per case, for the graphs
+        # per case: each robot's component, each component's move prices, the fields searched
+        self._component: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * batch
+        self._graphs: list[dict[int, csr_matrix]] = [{} for _ in range(batch)]
+        self._tables: list[dict[tuple[int, int], np.ndarray]] = [{} for _ in range(batch)]
         rows, cols = np.indices((height, width))
         self._targets = rows[None] + STEPS[:, 0, None, None], cols[None] + STEPS[:, 1, None, None]
 
     def observe(self, positions: np.ndarray) -> None:
         """The robots stand at ``positions`` (``B x N x 2``): the prices follow."""
         positions = np.asarray(positions, dtype=np.int64)
-        decay = 1.0 / MEMORY_STEPS
-        cases = np.repeat(np.arange(len(positions)), positions.shape[1])
-        here = np.zeros_like(self.occupancy)
-        np.add.at(here, (cases, positions[..., 0].ravel(), positions[..., 1].ravel()), 1.0)
-        moved = np.zeros_like(self.flow)
-        if self._previous is not None and self._previous.shape == positions.shape:
-            step = (positions - self._previous).reshape(-1, 2)
-            start = self._previous.reshape(-1, 2)
-            for move, delta in enumerate(STEPS):
-                took = (step == delta).all(-1)
-                np.add.at(moved, (cases[took], move, start[took, 0], start[took, 1]), 1.0)
-        self.occupancy += decay * (here - self.occupancy)
-        self.flow += decay * (moved - self.flow)
+        if self.local:
+            if self._history is None or self._history.shape[2] != positions.shape[1]:
+                shape = (len(positions), HISTORY_STEPS, *positions.shape[1:])
+                self._history = np.full(shape, -1, dtype=np.int64)
+            self._history = np.concatenate([positions[:, None], self._history[:, :-1]], axis=1)
+        else:
+            decay = 1.0 / MEMORY_STEPS
+            cases = np.repeat(np.arange(len(positions)), positions.shape[1])
+            here = np.zeros_like(self.occupancy)
+            np.add.at(here, (cases, positions[..., 0].ravel(), positions[..., 1].ravel()), 1.0)
+            moved = np.zeros_like(self.flow)
+            if self._previous is not None and self._previous.shape == positions.shape:
+                self._count_moves(moved, cases, self._previous, positions, 1.0)
+            self.occupancy += decay * (here - self.occupancy)
+            self.flow += decay * (moved - self.flow)
         self._previous = positions
         self._steps += 1
         if self._steps % REFRESH_STEPS == 0:
             self._stale = True
 
+    @staticmethod
+    def _count_moves(flow, cases, before, after, weight) -> None:
+        """Add ``weight`` (scalar or per robot) to ``flow[case, move, cell]`` of each robot
+        that stepped from ``before`` to ``after`` (``... x 2``)."""
+        step = (after - before).reshape(-1, 2)
+        start = before.reshape(-1, 2)
+        weight = np.broadcast_to(weight, len(step))
+        for move, delta in enumerate(STEPS):
+            took = (step == delta).all(-1)
+            np.add.at(flow, (cases[took], move, start[took, 0], start[took, 1]), weight[took])
+
     def keep(self, cases: np.ndarray) -> None:
         """Keep only the batch's ``cases``."""
         cases = np.asarray(cases, dtype=np.int64)
-        self.obstacles, self.occupancy, self.flow = (
-            self.obstacles[cases],
-            self.occupancy[cases],
-            self.flow[cases],
-        )
+        self.obstacles = self.obstacles[cases]
+        self.occupancy, self.flow = self.occupancy[cases], self.flow[cases]
         self._previous = None if self._previous is None else self._previous[cases]
-        self._tables = [self._tables[case] for case in cases.tolist()]
+        self._history = None if self._history is None else self._history[cases]
+        for name in ("_component", "_graphs", "_tables"):
+            setattr(self, name, [getattr(self, name)[case] for case in cases.tolist()])
 
-    def costs(self, case: int) -> np.ndarray:
+    def costs(self, case: int, occupancy=None, flow=None) -> np.ndarray:
         """``4 x H x W``: the price of each move out of each cell (``inf`` where it leaves the
-        map or enters an obstacle)."""
+        map or enters an obstacle), from ``occupancy`` and ``flow`` (default: the global
+        averages of ``case``)."""
+        occupancy = self.occupancy[case] if occupancy is None else occupancy
+        flow = self.flow[case] if flow is None else flow
         free = ~self.obstacles[case]
         height, width = free.shape
         rows, cols = self._targets
@@ -100,51 +130,103 @@ class TrafficGuidance:
         r, c = np.clip(rows, 0, height - 1), np.clip(cols, 0, width - 1)
         open_ = inside & free[None] & free[r, c]
         # the flow the other way: robots leaving the target cell back towards this one
-        opposite = np.stack([self.flow[case, BACK[m]][r[m], c[m]] for m in range(4)])
-        price = 1.0 + self.weight * (self.occupancy[case][r, c] + opposite)
+        opposite = np.stack([flow[BACK[m]][r[m], c[m]] for m in range(4)])
+        price = 1.0 + self.weight * (occupancy[r, c] + opposite)
         return np.where(open_, price, np.inf)
 
-    def _search(self, case: int, goals: np.ndarray) -> None:
-        """The fields of ``goals`` (cells, flat indices) of ``case`` under the latest prices."""
+    def _graph(self, case: int, price: np.ndarray) -> csr_matrix:
+        """The reversed move graph of ``case`` weighted by ``price`` (Dijkstra from a goal over
+        it gives the distances *to* the goal)."""
         height, width = self.obstacles.shape[1:]
-        cells = height * width
-        if len(goals) * cells > MAX_TABLE:
-            raise ValueError(
-                f"traffic guidance: {len(goals)} goals on a {height}x{width} map need "
-                f"{len(goals) * cells:,} distances, over {MAX_TABLE:,}"
-            )
-        price = self.costs(case)
         move, row, col = np.nonzero(np.isfinite(price))
         source = row * width + col
         target = (row + STEPS[move, 0]) * width + col + STEPS[move, 1]
-        # distances *to* a goal: search from it over the reversed moves
-        graph = csr_matrix((price[move, row, col], (target, source)), shape=(cells, cells))
+        cells = height * width
+        return csr_matrix((price[move, row, col], (target, source)), shape=(cells, cells))
+
+    def _local_prices(self, case: int, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Occupancy and flow from the recent steps of ``robots`` alone (a component)."""
+        decay = 1.0 / MEMORY_STEPS
+        ages = decay * (1 - decay) ** np.arange(HISTORY_STEPS)
+        history = self._history[case][:, robots]  # T x R x 2, newest first
+        known = history[..., 0] >= 0
+        occupancy = np.zeros(self.obstacles.shape[1:])
+        weights = np.broadcast_to(ages[:, None], known.shape)
+        np.add.at(occupancy, (history[known][:, 0], history[known][:, 1]), weights[known])
+        flow = np.zeros((1, 4, *self.obstacles.shape[1:]))
+        both = known[1:] & known[:-1]  # a step from age k + 1 to age k
+        before, after = history[1:][both], history[:-1][both]
+        step_weights = np.broadcast_to(ages[:-1, None], both.shape)[both]
+        self._count_moves(flow, np.zeros(len(before), dtype=np.int64), before, after, step_weights)
+        return occupancy, flow[0]
+
+    def _refresh(self, case: int, num_agents: int) -> None:
+        """New components (local) and prices for ``case``; its fields searched anew."""
+        self._tables[case] = {}
+        if not self.local:
+            self._component[case] = np.zeros(num_agents, dtype=np.int64)
+            self._graphs[case] = {0: self._graph(case, self.costs(case))}
+            return
+        here = self._history[case][0]
+        graph = communication_graph(here, here, self.comm_radius)
+        links = coo_matrix(
+            (np.ones(graph.edge_index.shape[1]), graph.edge_index), shape=(num_agents,) * 2
+        )
+        _, labels = connected_components(links, directed=False)
+        self._component[case] = labels
+        self._graphs[case] = {}
+        for component in np.unique(labels).tolist():
+            occupancy, flow = self._local_prices(case, np.flatnonzero(labels == component))
+            self._graphs[case][component] = self._graph(case, self.costs(case, occupancy, flow))
+
+    def _search(self, case: int, component: int, goals: list[int]) -> None:
+        """The fields of ``goals`` (flat cells) for ``component`` of ``case``."""
+        height, width = self.obstacles.shape[1:]
+        held = len(self._tables[case]) + len(goals)
+        if held * height * width > MAX_TABLE:
+            raise ValueError(
+                f"traffic guidance: {held} goals on a {height}x{width} map need "
+                f"{held * height * width:,} distances, over {MAX_TABLE:,}"
+            )
+        # global prices move every step: a goal met between refreshes is searched under the
+        # latest; a component's stand from its refresh (it is what its robots heard)
+        graph = self._graphs[case][component] if self.local else self._graph(case, self.costs(case))
         fields = dijkstra(graph, indices=goals).astype(np.float32)
-        for goal, field in zip(goals.tolist(), fields):
-            self._tables[case][goal] = field
+        for goal, field in zip(goals, fields):
+            self._tables[case][component, goal] = field
 
     def at(self, goals: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """``B x N x K`` float distances of each robot's cells (``rows``/``cols`` ``B x N x K``)
         to its goal (``goals`` ``B x N x 2``) under the prices; :data:`FAR` where blocked,
         unreachable or off the map."""
         goals = np.asarray(goals, dtype=np.int64)
+        num_agents = goals.shape[1]
         height, width = self.obstacles.shape[1:]
         flat_goals = goals[..., 0] * width + goals[..., 1]
         values = np.full(np.shape(rows), float(FAR))
         for case in range(len(goals)):
-            table = self._tables[case]
-            if self._stale:
-                table.clear()
-            wanted = np.unique(flat_goals[case])
-            missing = np.array([g for g in wanted.tolist() if g not in table], dtype=np.int64)
-            if len(missing):
-                self._search(case, missing)
+            if self._stale or len(self._component[case]) != num_agents:
+                if self.local and self._history is None:
+                    self.observe(self._previous_or(goals))
+                self._refresh(case, num_agents)
+            table, component = self._tables[case], self._component[case]
+            keys = list(zip(component.tolist(), flat_goals[case].tolist()))
+            wanted: dict[int, list[int]] = {}
+            for part, goal in dict.fromkeys(keys):
+                if (part, goal) not in table:
+                    wanted.setdefault(part, []).append(goal)
+            for part, missing in wanted.items():
+                self._search(case, part, missing)
             r, c = rows[case], cols[case]
             inside = (r >= 0) & (r < height) & (c >= 0) & (c < width)
             cell = np.where(inside, r * width + c, 0)
-            field = np.stack([table[g] for g in flat_goals[case].tolist()])  # N x cells
+            field = np.stack([table[key] for key in keys])  # N x cells
             found = np.take_along_axis(field, cell.reshape(len(field), -1), axis=1)
             found = found.reshape(cell.shape)
             values[case] = np.where(inside & np.isfinite(found), found, float(FAR))
         self._stale = False
         return values
+
+    def _previous_or(self, goals: np.ndarray) -> np.ndarray:
+        """The robots' last cells, or (never observed) their goals: somewhere to stand."""
+        return self._previous if self._previous is not None else goals

@@ -99,8 +99,9 @@ def _centralized(method: str) -> bool:
 
 
 def learned_decentralized(series: Series) -> bool:
-    """A planner that learned something and decides from each robot's window (not PIBT's
-    distances, not a planner of every robot at once, not one reading global traffic prices)."""
+    """A planner that learned something and decides from each robot's window and what its
+    communication component tells it (not PIBT's distances, not a planner of every robot at
+    once, not one reading global traffic prices)."""
     return (
         series.method not in WITHOUT_LEARNING
         and not _centralized(series.method)
@@ -109,9 +110,11 @@ def learned_decentralized(series: Series) -> bool:
 
 
 def guided(series: Series) -> bool:
-    """A planner ranking by distances under traffic prices (``traffic_weight``): its robots
-    decide each for itself, from prices that read every robot's cell and step (global)."""
-    return "traffic x" in series.execution
+    """A planner ranking by distances under global traffic prices (``traffic_weight``, not
+    ``traffic_local``): its robots decide each for itself, from prices that read every robot's
+    cell and step."""
+    words = series.execution.split(", ")
+    return any(w.startswith("traffic x") and not w.endswith(" local") for w in words)
 
 
 def best_of(
@@ -191,7 +194,7 @@ def tally(pairs: list[tuple[str, tuple[float, float]]]) -> str:
     parts += [f"below beyond 2 SE at {', '.join(below)}"] if below else []
     if within:
         parts.append(f"within noise at {'all' if within == len(known) else within} of {len(known)}")
-    return "; ".join(parts)
+    return "; ".join(parts) + " (unpaired: a paired difference, on the pages, is tighter)"
 
 
 def series_figure(
@@ -377,8 +380,9 @@ def lifelong_block(inputs: Inputs, prefix: str = "") -> Section | None:
         "## POGEMA lifelong: throughput\n\n"
         + text
         + " Goals reached a step, ± the standard error where measured. Decentralized: each "
-        "robot decides from its window (RHCR plans every robot at once; traffic prices read "
-        "every robot's cell and step, global counts, though each robot decides alone).\n\n"
+        "robot decides from its window and its communication component's messages (RHCR "
+        "plans every robot at once; global traffic prices read every robot's cell and step, "
+        "`local` ones only the component's).\n\n"
         + table
         + "\n\n"
         + image_links([stem], "POGEMA lifelong throughput", prefix)
