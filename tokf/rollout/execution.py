@@ -392,6 +392,19 @@ class ScoredPolicy(BatchAxisPolicy):
     def _move_distances(self, positions: np.ndarray, far: int = UNREACHABLE) -> np.ndarray:
         """``B x N x 5``: the BFS distance to the robot's goal of each move's cell (``far``
         for moves off the map, into obstacles or to cells that cannot reach the goal)."""
+        return self._once(("moves", id(positions), far), lambda: self._read_moves(positions, far))
+
+    def _once(self, key: tuple, compute):
+        """``compute()``, once a step for ``key`` (the arrays are shared: read, never
+        written)."""
+        memo = getattr(self, "_memo", None)
+        if memo is None:
+            return compute()
+        if key not in memo:
+            memo[key] = compute()
+        return memo[key]
+
+    def _read_moves(self, positions: np.ndarray, far: int) -> np.ndarray:
         target = positions[..., None, :] + ACTIONS
         return self.fields.at(target[..., 0], target[..., 1], far=far)
 
@@ -401,9 +414,13 @@ class ScoredPolicy(BatchAxisPolicy):
         and for moves ranked last anyway (``distance`` FAR)."""
         if self._traffic is None:
             return np.zeros(distance.shape)
-        target = positions[..., None, :] + ACTIONS
-        priced = self._traffic.at(self.goals, target[..., 0], target[..., 1])
-        return np.where((distance >= FAR) | (priced >= FAR), 0.0, priced - distance)
+
+        def premium() -> np.ndarray:
+            target = positions[..., None, :] + ACTIONS
+            priced = self._traffic.at(self.goals, target[..., 0], target[..., 1])
+            return np.where((distance >= FAR) | (priced >= FAR), 0.0, priced - distance)
+
+        return self._once(("premium", id(positions), id(distance)), premium)
 
     def _turning_costs(self, positions: np.ndarray, distance: np.ndarray) -> np.ndarray:
         """``B x N x 5``: each move's steps to the goal for a turning robot, over (cell,
@@ -411,6 +428,10 @@ class ScoredPolicy(BatchAxisPolicy):
         from the cell it enters facing that way (:func:`tokf.world.turning.turning_distances`);
         staying is one step plus the turning distance from where it stands as it faces. From
         the moves' BFS distances ``distance``; ``FAR`` stays ``FAR``."""
+        key = ("turning", id(positions), id(distance))
+        return self._once(key, lambda: self._read_turning_costs(positions, distance))
+
+    def _read_turning_costs(self, positions: np.ndarray, distance: np.ndarray) -> np.ndarray:
         orientations = self.orientations
         targets = positions[..., None, :] + ACTIONS  # B x N x 5 x 2: the cells moved into
         around = targets[..., None, :] + ACTIONS[HEADING_MOVES]  # and their four neighbours
@@ -471,6 +492,16 @@ class ScoredPolicy(BatchAxisPolicy):
         """Subset what ``_prepare`` computed per case (nothing by default)."""
 
     def _act(self, positions: np.ndarray) -> np.ndarray:
+        # a step's distances, read by the scores, the distance bias and the greedy ranking
+        # alike, are read once; kept for this step only
+        self._memo: dict | None = {}
+        try:
+            return self._decide(positions)
+        finally:
+            self._memo = None
+
+    def _decide(self, positions: np.ndarray) -> np.ndarray:
+        """One step's joint move (:meth:`_act`)."""
         if self._traffic is not None:
             self._traffic.observe(positions)
         scores = np.asarray(self._scores(positions), dtype=np.float64)
