@@ -336,6 +336,10 @@ def lifelong_block(inputs: Inputs, prefix: str = "") -> Section | None:
     present = list(by_suite)
     best = best_of(by_suite, learned_decentralized, everywhere=False)
     best_guided = best_of(by_suite, guided, everywhere=False)
+    # the best decentralized row, learned or not (PIBT's distances under local prices)
+    best_local = best_of(
+        by_suite, lambda s: not _centralized(s.method) and not guided(s), everywhere=False
+    )
     titles = {s: _suite_title(suites, s).removeprefix("POGEMA lifelong (LMAPF), ") for s in present}
     drawn, sentences, largest, pairs = {}, [], {}, []
     for suite in present:
@@ -344,7 +348,8 @@ def lifelong_block(inputs: Inputs, prefix: str = "") -> Section | None:
         series = by_suite[suite]
         learned, prices = best[suite], best_guided.get(suite)
         baseline = without_learning(series, learned)
-        chosen = [prices, learned, baseline, series.get(GREEDY_PIBT), series.get(TOKF_RHCR)]
+        chosen = [prices, best_local.get(suite), learned, baseline, series.get(GREEDY_PIBT)]
+        chosen.append(series.get(TOKF_RHCR))
         chosen += [series.get((name, "")) for name in PUBLISHED_LIFELONG]
         drawn[suite] = list({s.key: s for s in chosen if s is not None}.values())
         n = largest[suite] = int(max(learned.values.index))
