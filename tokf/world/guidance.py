@@ -66,7 +66,7 @@ class TrafficGuidance:
         self._previous: np.ndarray | None = None
         self._steps = 0
         self._stale = True
-        # per case: each robot's component, each component's move prices, the fields searched
+        # per case: each robot's component, each component's move prices (local), the fields
         self._component: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * batch
         self._graphs: list[dict[int, csr_matrix]] = [{} for _ in range(batch)]
         self._tables: list[dict[tuple[int, int], np.ndarray]] = [{} for _ in range(batch)]
@@ -163,10 +163,11 @@ class TrafficGuidance:
     def _refresh(self, case: int, num_agents: int) -> None:
         """New components (local) and prices for ``case``; its fields searched anew."""
         self._tables[case] = {}
-        if not self.local:
+        if not self.local:  # one component; its graph is priced at each search (_search)
             self._component[case] = np.zeros(num_agents, dtype=np.int64)
-            self._graphs[case] = {0: self._graph(case, self.costs(case))}
             return
+        if self._history is None:
+            raise ValueError("traffic guidance: local prices need the robots observed first")
         here = self._history[case][0]
         graph = communication_graph(here, here, self.comm_radius)
         links = coo_matrix(
@@ -206,8 +207,6 @@ class TrafficGuidance:
         values = np.full(np.shape(rows), float(FAR))
         for case in range(len(goals)):
             if self._stale or len(self._component[case]) != num_agents:
-                if self.local and self._history is None:
-                    self.observe(self._previous_or(goals))
                 self._refresh(case, num_agents)
             table, component = self._tables[case], self._component[case]
             keys = list(zip(component.tolist(), flat_goals[case].tolist()))
@@ -226,7 +225,3 @@ class TrafficGuidance:
             values[case] = np.where(inside & np.isfinite(found), found, float(FAR))
         self._stale = False
         return values
-
-    def _previous_or(self, goals: np.ndarray) -> np.ndarray:
-        """The robots' last cells, or (never observed) their goals: somewhere to stand."""
-        return self._previous if self._previous is not None else goals

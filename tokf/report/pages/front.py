@@ -51,6 +51,7 @@ class Series:
     execution: str
     values: pd.Series
     errors: pd.Series
+    measured: bool = False  # tokf's own row (else a published one)
 
     @property
     def key(self) -> str:
@@ -84,14 +85,9 @@ def suite_series(rows: pd.DataFrame, suite: str, episodes: float) -> dict[tuple,
         if group["metric"].iloc[0] in ("CSR", "SR"):
             binomial = (values * (1 - values) / episodes) ** 0.5
             errors = errors.fillna(binomial)
-        source = group["source"].iloc[0]
-        found[(method, execution)] = Series(method, execution, values, errors)
-        found[(method, execution)].values.attrs["measured"] = source == MEASURED
+        measured = group["source"].iloc[0] == MEASURED
+        found[(method, execution)] = Series(method, execution, values, errors, measured)
     return found
-
-
-def _is_measured(series: Series) -> bool:
-    return bool(series.values.attrs.get("measured"))
 
 
 def _centralized(method: str) -> bool:
@@ -124,7 +120,7 @@ def best_of(
     ``everywhere``: one planner for every suite (the best mean over them, among those measured
     on all), else each suite's own. On a tie, the later row (the newer measurement)."""
     candidates = {
-        suite: {k: s for k, s in series.items() if _is_measured(s) and keep(s)}
+        suite: {k: s for k, s in series.items() if s.measured and keep(s)}
         for suite, series in by_suite.items()
     }
     if everywhere:
@@ -353,9 +349,7 @@ def lifelong_block(inputs: Inputs, prefix: str = "") -> Section | None:
         chosen += [series.get((name, "")) for name in PUBLISHED_LIFELONG]
         drawn[suite] = list({s.key: s for s in chosen if s is not None}.values())
         n = largest[suite] = int(max(learned.values.index))
-        ours = [
-            s for s in drawn[suite] if s.values.attrs.get("measured") and not _centralized(s.method)
-        ]
+        ours = [s for s in drawn[suite] if s.measured and not _centralized(s.method)]
         top = max(ours, key=lambda s: s.at(n)[0])
         words = [f"{titles[suite]} ({n} robots): **{top.label}**, {number(*top.at(n))}"]
         for name, other in (

@@ -62,11 +62,11 @@ def _comparison_markdown(comparison: pd.DataFrame) -> str:
 def reference_share(summary: pd.DataFrame) -> str:
     """What the flowtime references are: the share proved optimal (CBS's, or meeting a proved
     lower bound), the rest bounded-suboptimal (ECBS, LaCAM + LNS: ``reference_bound``)."""
-    share = summary.groupby("num_agents")["reference_optimal_share"].max()
+    per_n = summary.groupby("num_agents")[["reference_optimal_share", "cases"]].max()
+    share, cases = per_n["reference_optimal_share"], per_n["cases"]
     if share.isna().all():
         return "references: optimality not recorded"
-    overall = float((share * summary.groupby("num_agents")["cases"].max()).sum())
-    overall /= float(summary.groupby("num_agents")["cases"].max()[share.notna()].sum())
+    overall = float((share * cases).sum() / cases[share.notna()].sum())
     return f"references: {overall:.0%} proved optimal, the rest bounded-suboptimal"
 
 
