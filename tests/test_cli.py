@@ -133,6 +133,8 @@ def test_evaluate_with_li_protocol_and_an_execution(tmp_path, smoke_dataset):
         "distance_weight": 0.0,
         "repair_after": 0, "progress_priority": 0.0, "traffic_weight": 0.0,
         "traffic_local": False,
+        "traffic_window": 0,
+        "traffic_blocks": 0,
     }
     assert summary["success_rate"] == summary["success_rate_latched"]
     header = (out / "results.csv").read_text().splitlines()[0].split(",")

@@ -16,3 +16,5 @@ repair_after: null     # n > 0 (pibt): robots not closer to their goals for n st
 progress_priority: null # w >= 0 (pibt): priority + w x the robot's probability of a move closer to its goal
 traffic_weight: null   # w >= 0: rank by distances under traffic prices (crowds, flow against): tokf.world.guidance
 traffic_local: null    # true (with traffic_weight): the prices of what the robot's communication component knows
+traffic_window: null   # r > 0 (with traffic_weight): each robot prices only the (2r+1)^2 window around it (scales to 10,000 robots)
+traffic_blocks: null   # k > 0 (with traffic_window): beyond the window, prices of k x k blocks (the floor's counts, global)

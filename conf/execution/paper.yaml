@@ -16,3 +16,5 @@ repair_after: 0
 progress_priority: 0.0
 traffic_weight: 0.0
 traffic_local: false
+traffic_window: 0
+traffic_blocks: 0

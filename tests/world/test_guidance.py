@@ -62,14 +62,13 @@ def test_a_rollout_with_traffic_is_valid_and_changes_moves():
 
     obstacles, starts, goals = random_cases(batch=2, num_agents=12, size=10, seed=3)
     runs = {}
-    for weight in (0.0, 2.0):
-        policy = PibtPolicy(Execution(shield="pibt", traffic_weight=weight))
-        runs[weight] = rollout(policy, obstacles, starts, goals, np.array([60, 60]))
-        for case, outcome in enumerate(runs[weight]):
+    for weight, window in ((0.0, 0), (2.0, 0), (2.0, 3)):
+        policy = PibtPolicy(Execution(shield="pibt", traffic_weight=weight, traffic_window=window))
+        runs[weight, window] = rollout(policy, obstacles, starts, goals, np.array([60, 60]))
+        for case, outcome in enumerate(runs[weight, window]):
             assert not check_paths(obstacles[case], starts[case], None, outcome.paths)
-    assert any(
-        not np.array_equal(a.paths, b.paths) for a, b in zip(runs[0.0], runs[2.0])
-    )  # the prices change some robot's way
+    for priced in ((2.0, 0), (2.0, 3)):  # the prices change some robot's way
+        assert any(not np.array_equal(a.paths, b.paths) for a, b in zip(runs[0.0, 0], runs[priced]))
     assert "traffic x2" in Execution(shield="pibt", traffic_weight=2).label()
     with pytest.raises(ValueError, match="traffic_weight"):
         Execution(traffic_weight=-1)
@@ -91,3 +90,99 @@ def test_local_prices_know_only_what_the_robots_component_knows():
     assert seen[False][0] > 3.5  # the global prices count the crowd on cells 1 and 2
     assert seen[True][0] == pytest.approx(3.0)  # robot 0 hears nothing of it
     assert seen[True][1] == pytest.approx(seen[False][1])  # robot 1's component is the crowd
+
+
+def test_a_window_over_the_whole_map_prices_as_the_map_search_does():
+    from tokf.world.fields import GoalFields
+
+    rng = np.random.default_rng(4)
+    obstacles = rng.random((1, 9, 11)) < 0.2
+    obstacles[0, 4, 5] = False
+    free = np.argwhere(~obstacles[0])
+    goals = free[rng.choice(len(free), 3, replace=False)][None]
+    positions = np.concatenate([free[:2], [[4, 5]]])[None]  # robot 2 in the middle
+    window = TrafficGuidance(obstacles, 2.0, window=11, fields=GoalFields(obstacles, goals))
+    whole = TrafficGuidance(obstacles, 2.0)
+    for step in range(10):  # robots walking about: prices of occupancy and flow
+        moved = np.clip(positions + [[[0, step % 3 - 1]]], 0, [8, 10])
+        here = np.where(obstacles[0][moved[..., 0], moved[..., 1]][..., None], positions, moved)
+        for guidance in (window, whole):
+            guidance.observe(here)
+    rows, cols = every_cell(1, 3, 9, 11)
+    assert np.allclose(window.at(goals, rows, cols), whole.at(goals, rows, cols))
+
+
+def test_a_window_prices_its_own_crowd_only_and_reads_far_beyond_its_rim():
+    from tokf.world.fields import GoalFields
+
+    obstacles = np.zeros((1, 3, 30), dtype=bool)
+    goals = np.array([[[1, 0], [1, 0], [1, 0], [1, 0]]])
+    # robot 0 at (1, 10) heading west; a crowd on (1, 8) and (1, 9) (inside its window of
+    # radius 3) for one run, on (1, 2) and (1, 3) (outside) for the other
+    values = {}
+    for crowd in ((8, 9), (2, 3)):
+        fields = GoalFields(obstacles, goals)
+        guidance = TrafficGuidance(obstacles, 1.0, window=3, fields=fields)
+        positions = np.array([[[1, 10], [1, crowd[0]], [1, crowd[1]], [0, 20]]])
+        for _ in range(MEMORY_STEPS):
+            guidance.observe(positions)
+        rows, cols = (
+            np.array([[[1, 1, 1, 1]]] * 4).reshape(1, 4, 4),
+            np.array([[[9, 11, 13, 20]]] * 4).reshape(1, 4, 4),
+        )
+        values[crowd] = guidance.at(goals, rows, cols)[0, 0]
+    inside, outside = values[(8, 9)], values[(2, 3)]
+    assert inside[0] > 9.5  # the crowd on its way west is priced: more than its 9 BFS steps
+    assert outside[0] == pytest.approx(9.0)  # beyond the rim the floor counts as empty
+    assert inside[2] == pytest.approx(13.0)  # the rim keeps its BFS distance
+    assert inside[3] == FAR == outside[3]  # outside the window: nothing to say
+    with pytest.raises(ValueError, match="local"):
+        TrafficGuidance(obstacles, 1.0, local=True, window=3, fields=fields)
+    with pytest.raises(ValueError, match="fields"):
+        TrafficGuidance(obstacles, 1.0, window=3)
+    from tokf.rollout.execution import Execution
+
+    assert (
+        "traffic x4 window 5"
+        in Execution(shield="pibt", traffic_weight=4, traffic_window=5).label()
+    )
+    with pytest.raises(ValueError, match="pick one"):
+        Execution(shield="pibt", traffic_weight=4, traffic_window=5, traffic_local=True)
+    with pytest.raises(ValueError, match="traffic_window"):
+        Execution(shield="pibt", traffic_window=5)
+
+
+def test_blocks_price_a_crowd_beyond_the_window():
+    from tokf.world.fields import GoalFields
+
+    # an open floor 9 x 40, the goal at the west end of the middle row; a crowd stands on rows
+    # 0-5 of columns 10-15, far beyond the window (radius 3) of robot 0 at (4, 35): the way
+    # home runs south of it, through the blocks (3 x 3) of rows 6-8
+    obstacles = np.zeros((1, 9, 40), dtype=bool)
+    crowd = [[row, col] for row in range(0, 6) for col in range(10, 16)]
+    positions = np.array([[[4, 35], *crowd]])
+    goals = np.zeros_like(positions)
+    goals[..., 0] = 4
+    north, south = [[[3, 35]]], [[[5, 35]]]
+    values = {}
+    for blocks in (0, 3):
+        fields = GoalFields(obstacles, goals)
+        guidance = TrafficGuidance(obstacles, 2.0, window=3, fields=fields, blocks=blocks)
+        for _ in range(MEMORY_STEPS):
+            guidance.observe(positions)
+        rows = np.broadcast_to(np.array([north[0][0][0], south[0][0][0]]), (1, len(crowd) + 1, 2))
+        cols = np.full((1, len(crowd) + 1, 2), 35)
+        values[blocks] = guidance.at(goals, rows, cols)[0, 0]
+    assert values[0][0] == pytest.approx(values[0][1])  # the window alone sees no difference
+    assert values[3][0] > values[3][1] + 1  # the blocks: the north is the crowded way
+    assert values[3][1] > values[0][1]  # the way south of the crowd is longer than the BFS one
+    from tokf.rollout.execution import Execution
+
+    assert (
+        "traffic x4 window 8 blocks 2"
+        in Execution(shield="pibt", traffic_weight=4, traffic_window=8, traffic_blocks=2).label()
+    )
+    with pytest.raises(ValueError, match="traffic_window"):
+        Execution(shield="pibt", traffic_weight=4, traffic_blocks=2)
+    with pytest.raises(ValueError, match="blocks"):
+        TrafficGuidance(obstacles, 2.0, blocks=3)

@@ -54,8 +54,12 @@ way to word it. The settings:
   about equal length and run with the flow. The prices read every robot's cell and step: live
   flow counts, global (on a floor, messages); with ``traffic_local`` only what the robot's
   component of the communication graph knows (its robots' cells and steps, relayed hop by hop
-  within the communication radius): decentralized. Swap, make way and the repair keep the BFS
-  distances.
+  within the communication radius): decentralized; with ``traffic_window`` (a radius r) each
+  robot prices only the (2r + 1) x (2r + 1) window around it from the counts inside it, the
+  rest of its way at BFS distance: decentralized too, and what scales to 10,000 robots on
+  LoRR's large floors; ``traffic_blocks`` (k) prices the way beyond the window's rim too, over
+  the floor's k x k blocks (their counts global, as a floor would broadcast them). Swap, make
+  way and the repair keep the BFS distances.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``. In
@@ -113,6 +117,8 @@ class Execution:
     progress_priority: float = 0.0
     traffic_weight: float = 0.0
     traffic_local: bool = False
+    traffic_window: int = 0
+    traffic_blocks: int = 0
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -158,6 +164,18 @@ class Execution:
             raise ValueError(f"traffic_weight must be >= 0, got {self.traffic_weight}")
         if self.traffic_local and not self.traffic_weight:
             raise ValueError("traffic_local is an option of traffic_weight (w > 0): set it")
+        if self.traffic_window < 0 or int(self.traffic_window) != self.traffic_window:
+            raise ValueError(f"traffic_window must be a radius >= 0, got {self.traffic_window}")
+        if self.traffic_window and not self.traffic_weight:
+            raise ValueError("traffic_window is an option of traffic_weight (w > 0): set it")
+        if self.traffic_blocks < 0 or int(self.traffic_blocks) != self.traffic_blocks:
+            raise ValueError(f"traffic_blocks must be a side >= 0, got {self.traffic_blocks}")
+        if self.traffic_blocks and not self.traffic_window:
+            raise ValueError("traffic_blocks prices beyond a window: set traffic_window too")
+        if self.traffic_window and self.traffic_local:
+            raise ValueError(
+                "traffic_window and traffic_local are two ways of knowing the counts: pick one"
+            )
         if self.progress_priority and self.shield != "pibt":
             raise ValueError(
                 f"progress_priority is an option of shield='pibt', got shield={self.shield!r}"
@@ -199,9 +217,12 @@ class Execution:
         if self.progress_priority:
             parts.append(f"progress priority x{self.progress_priority:g}")
         if self.traffic_weight:
-            parts.append(
-                f"traffic x{self.traffic_weight:g}" + (" local" if self.traffic_local else "")
-            )
+            reach = " local" if self.traffic_local else ""
+            if self.traffic_window:
+                reach = f" window {self.traffic_window}"
+            if self.traffic_blocks:
+                reach += f" blocks {self.traffic_blocks}"
+            parts.append(f"traffic x{self.traffic_weight:g}{reach}")
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -323,7 +344,14 @@ class ScoredPolicy(BatchAxisPolicy):
             self._priorities = self._epsilon.copy()
         self._guides = swap_guides(self.fields) if self.execution.swap else None
         self._traffic = (
-            TrafficGuidance(obstacles, execution.traffic_weight, execution.traffic_local)
+            TrafficGuidance(
+                obstacles,
+                execution.traffic_weight,
+                execution.traffic_local,
+                window=execution.traffic_window,
+                fields=self.fields,
+                blocks=execution.traffic_blocks,
+            )
             if execution.traffic_weight
             else None
         )

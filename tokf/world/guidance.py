@@ -21,8 +21,28 @@ every :data:`REFRESH_STEPS` steps. Who knows the counts:
   graph prices the floor from its own robots' last :data:`HISTORY_STEPS` steps, and its robots
   read fields searched under those prices. What a robot does not hear of counts as empty.
 
-It suits floors of up to some thousands of cells times goals (:data:`MAX_TABLE`); beyond, it
-says so. Plain NumPy and SciPy.
+How far the search looks:
+
+- ``window=0``: the whole map, for every distinct goal (Dijkstra, SciPy's). It suits floors of
+  up to some thousands of cells times goals (:data:`MAX_TABLE`); beyond, it says so.
+- ``window=r``: each robot prices only the ``(2r + 1) x (2r + 1)`` window centred on it, from
+  the floor's counts inside it, every step: its distance home from a cell of the window is
+  the cheapest priced way to the goal (when the goal lies inside) or to a cell of the window's
+  rim plus that cell's BFS distance (beyond the rim, the floor counts as empty). Follower's
+  crowd-avoiding costs work this way, inside each robot's field of view. What a robot reads is
+  its own window, so the work and memory grow with the robots, not with the map times the
+  goals: the guidance of 10,000 robots on LoRR's large floors. A relaxation over every window
+  at once (fast sweeping, vectorized), the rim's distances from the BFS fields' store
+  (:class:`tokf.world.fields.GoalFields`).
+- ``blocks=k`` (with a window): beyond the rim, too, the way home is priced, coarsely: over the
+  graph of the floor's ``k x k`` blocks, a move between neighbouring blocks costing ``k`` times
+  the mean price of that move out of the first block's cells. A rim cell's distance is its BFS
+  distance plus its block's priced distance to the goal's block minus the unpriced one
+  (Dijkstra over the blocks from every goal block, every :data:`REFRESH_STEPS` steps): a crowd
+  in an aisle far ahead shows at the rim facing it. The blocks' counts are the floor's
+  (global).
+
+Plain NumPy and SciPy.
 """
 
 from __future__ import annotations
@@ -31,6 +51,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
+from tokf.world.fields import GoalFields
 from tokf.world.grid import FAR
 from tokf.world.observe import communication_graph
 
@@ -38,6 +59,7 @@ MEMORY_STEPS = 16  # the averages' horizon: occupancy and flow of the recent pas
 HISTORY_STEPS = 48  # local prices: the steps of each robot's past that count ((15/16)^48 ~ 5 %)
 REFRESH_STEPS = 4  # steps between searches of the fields under the latest prices
 MAX_TABLE = 50_000_000  # distinct goals x cells a case may hold (float32: 200 MB)
+WINDOW_SWEEPS = 2  # a window's relaxation stops after (this x its radius) rounds at most
 # The four moves as (row, column) steps, and the one that undoes each.
 STEPS = np.array([[-1, 0], [0, -1], [1, 0], [0, 1]], dtype=np.int64)
 BACK = np.array([2, 3, 0, 1])
@@ -47,18 +69,44 @@ class TrafficGuidance:
     """Distances to the goals under traffic prices (the module's docstring) for ``B`` cases.
 
     ``obstacles`` ``B x H x W``; ``weight`` the ``w`` of the prices (0: the BFS distances);
-    ``local``: each robot prices the floor from what its communication component knows.
-    :meth:`observe` takes each step's positions; :meth:`at` reads distances."""
+    ``local``: each robot prices the floor from what its communication component knows;
+    ``window`` > 0: each robot prices only the window of that radius around it, its rim's
+    distances read from ``fields`` (the robots' BFS fields). :meth:`observe` takes each step's
+    positions; :meth:`at` reads distances."""
 
     def __init__(
-        self, obstacles: np.ndarray, weight: float, local: bool = False, comm_radius: float = 7.0
+        self,
+        obstacles: np.ndarray,
+        weight: float,
+        local: bool = False,
+        comm_radius: float = 7.0,
+        window: int = 0,
+        fields: GoalFields | None = None,
+        blocks: int = 0,
     ) -> None:
         if not weight >= 0:
             raise ValueError(f"traffic weight must be >= 0, got {weight}")
+        if window < 0 or int(window) != window:
+            raise ValueError(f"traffic window must be a radius >= 0 (0: the map), got {window}")
+        if window and local:
+            raise ValueError("traffic guidance: a window is priced from its own counts, not local")
+        if window and fields is None:
+            raise ValueError("traffic guidance: a window needs the robots' BFS fields")
+        if blocks < 0 or int(blocks) != blocks or (blocks and not window):
+            raise ValueError(
+                f"traffic blocks price beyond a window: a side >= 1 with one, got {blocks}"
+            )
         self.obstacles = np.asarray(obstacles, dtype=bool)
         self.weight = float(weight)
         self.local = bool(local)
         self.comm_radius = float(comm_radius)
+        self.window = int(window)
+        self.fields = fields
+        self._windows: tuple[int, np.ndarray] | None = None  # (step, B x N x S x S) priced
+        self.blocks = int(blocks)
+        self._coarse: list[tuple[int, dict[int, int], np.ndarray] | None] = [None] * len(
+            self.obstacles
+        )  # per case: (step, goal block -> row, premiums goal blocks x blocks)
         batch, height, width = self.obstacles.shape
         self.occupancy = np.zeros((batch, height, width))  # global: the averages themselves
         self.flow = np.zeros((batch, 4, height, width))  # robots leaving each cell each way
@@ -114,8 +162,9 @@ class TrafficGuidance:
         self.occupancy, self.flow = self.occupancy[cases], self.flow[cases]
         self._previous = None if self._previous is None else self._previous[cases]
         self._history = None if self._history is None else self._history[cases]
-        for name in ("_component", "_graphs", "_tables"):
+        for name in ("_component", "_graphs", "_tables", "_coarse"):
             setattr(self, name, [getattr(self, name)[case] for case in cases.tolist()])
+        self._windows = None  # searched again for the cases kept
 
     def costs(self, case: int, occupancy=None, flow=None) -> np.ndarray:
         """``4 x H x W``: the price of each move out of each cell (``inf`` where it leaves the
@@ -201,6 +250,8 @@ class TrafficGuidance:
         to its goal (``goals`` ``B x N x 2``) under the prices; :data:`FAR` where blocked,
         unreachable or off the map."""
         goals = np.asarray(goals, dtype=np.int64)
+        if self.window:
+            return self._window_at(goals, rows, cols)
         num_agents = goals.shape[1]
         height, width = self.obstacles.shape[1:]
         flat_goals = goals[..., 0] * width + goals[..., 1]
@@ -225,3 +276,155 @@ class TrafficGuidance:
             values[case] = np.where(inside & np.isfinite(found), found, float(FAR))
         self._stale = False
         return values
+
+    def _window_at(self, goals: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """:meth:`at` of ``window`` guidance: the priced distances of each robot's window
+        (searched once a step), :data:`FAR` outside it."""
+        if self._previous is None:
+            raise ValueError("traffic guidance: a window is centred on robots observed first")
+        if self._windows is None or self._windows[0] != self._steps:
+            self._windows = (self._steps, self._search_windows(self._previous, goals))
+        values = self._windows[1]
+        radius, size = self.window, 2 * self.window + 1
+        centre = self._previous
+        rows = np.asarray(rows) - centre[..., 0, None] + radius  # window coordinates
+        cols = np.asarray(cols) - centre[..., 1, None] + radius
+        inside = (rows >= 0) & (rows < size) & (cols >= 0) & (cols < size)
+        flat = np.where(inside, rows * size + cols, 0)
+        found = np.take_along_axis(values.reshape(*values.shape[:2], -1), flat, axis=-1)
+        return np.where(inside & np.isfinite(found), found, float(FAR))
+
+    def _search_windows(self, centres: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """``B x N x S x S`` float32: each robot's distance home from each cell of its window
+        under the prices (``inf`` where blocked or unreachable); the rim and the goal keep
+        their BFS distances, the inside is relaxed until it settles."""
+        radius, size = self.window, 2 * self.window + 1
+        static = self.fields.windows(centres, radius).astype(np.float32)  # -1: blocked
+        static[static < 0] = np.inf
+        batch, num_agents = centres.shape[:2]
+        height, width = self.obstacles.shape[1:]
+        offsets = np.arange(size) - radius
+        rows = centres[..., 0, None] + offsets  # B x N x S
+        cols = centres[..., 1, None] + offsets
+        on_rows, on_cols = (rows >= 0) & (rows < height), (cols >= 0) & (cols < width)
+        rows, cols = np.clip(rows, 0, height - 1), np.clip(cols, 0, width - 1)
+        prices = np.empty((batch, num_agents, 4, size, size), dtype=np.float32)
+        for case in range(batch):  # the moves' prices out of each window cell
+            costs = self.costs(case).astype(np.float32)
+            prices[case] = costs[:, rows[case][:, :, None], cols[case][:, None, :]].transpose(
+                1, 0, 2, 3
+            )
+        prices[~(on_rows[..., :, None] & on_cols[..., None, :])[:, :, None].repeat(4, 2)] = np.inf
+        rim = np.zeros((size, size), dtype=bool)
+        rim[[0, -1]] = rim[:, [0, -1]] = True
+        fixed = rim | (static == 0)  # B x N x S x S: the rim and the goal
+        if self.blocks:  # beyond the rim, the blocks' prices
+            for case in range(batch):
+                premium = self._rim_premium(case, goals[case], rows[case], cols[case])
+                static[case] = np.where(
+                    rim & (static[case] > 0), static[case] + premium, static[case]
+                )
+        values = np.where(fixed, static, np.inf).reshape(-1, size, size)
+        prices = prices.reshape(-1, 4, size, size)
+        fixed = np.broadcast_to(fixed, static.shape).reshape(-1, size, size).copy()
+        # Fast sweeping: each round relaxes every window row by row from the south rim up, from
+        # the north down, then column by column from each side, so a way home crosses the
+        # window in one pass instead of one cell a sweep. A window settles once a round
+        # changes none of its cells (most do in two or three); the settled are dropped.
+        active = np.arange(len(values))
+        current, held, pinned = values, prices, fixed
+        inner = range(1, size - 1)
+        passes = (  # (move, the order its rows or columns are relaxed in, along rows?)
+            (2, inner[::-1], True),  # stepping south: from the rows nearer the south rim
+            (0, inner, True),
+            (3, inner[::-1], False),  # stepping east
+            (1, inner, False),
+        )
+        for _ in range(WINDOW_SWEEPS * radius):
+            before = current.copy()
+            for move, lines, along_rows in passes:
+                step = int(STEPS[move, 0] if along_rows else STEPS[move, 1])
+                # a column pass is a row pass of the transposed windows (views: writes go through)
+                axes = (0, 1, 2) if along_rows else (0, 2, 1)
+                value, price = current.transpose(axes), held[:, move].transpose(axes)
+                kept = pinned.transpose(axes)
+                for line in lines:
+                    candidate = np.minimum(value[:, line], price[:, line] + value[:, line + step])
+                    value[:, line] = np.where(kept[:, line], value[:, line], candidate)
+            changed = (current != before).any((1, 2))
+            values[active] = current
+            if not changed.any():
+                break
+            if not changed.all():
+                active, held, pinned = active[changed], held[changed], pinned[changed]
+                current = current[changed]
+        # unsettled cells (a way longer than the sweeps) keep the BFS distance
+        values = np.where(np.isinf(values), static.reshape(values.shape), values)
+        return values.reshape(batch, num_agents, size, size)
+
+    def _rim_premium(
+        self, case: int, goals: np.ndarray, rows: np.ndarray, cols: np.ndarray
+    ) -> np.ndarray:
+        """``N x S x S``: what the blocks' prices add to the way home from each window cell
+        (rows, cols ``N x S`` clipped to the map) beyond the window: the priced distance between
+        the cell's block and the goal's over the graph of blocks, minus the unpriced one."""
+        side = self.blocks
+        width = self.obstacles.shape[2]
+        block_columns = -(-width // side)
+        goal_blocks = goals[:, 0] // side * block_columns + goals[:, 1] // side
+        held = self._coarse[case]
+        if (
+            held is None
+            or self._steps - held[0] >= REFRESH_STEPS
+            or not set(np.unique(goal_blocks).tolist()) <= held[1].keys()
+        ):
+            held = self._coarse[case] = self._block_premiums(case, np.unique(goal_blocks))
+        _, index, premiums = held
+        row_of = np.array([index[block] for block in goal_blocks.tolist()], dtype=np.int64)
+        cells = rows[:, :, None] // side * block_columns + cols[:, None, :] // side
+        return premiums[row_of[:, None, None], cells]
+
+    def _block_premiums(self, case: int, goal_blocks: np.ndarray):
+        """(step, goal block -> row, premiums ``goal blocks x blocks``) for ``case``: Dijkstra
+        over the graph of ``blocks x blocks`` squares, a move between neighbouring squares
+        priced at the side times the mean price of that move out of the first square's
+        cells, against the same graph at price 1."""
+        side = self.blocks
+        height, width = self.obstacles.shape[1:]
+        block_rows, block_columns = -(-height // side), -(-width // side)
+        count = block_rows * block_columns
+        costs = self.costs(case)  # 4 x H x W
+        rows, cols = np.indices((height, width))
+        block = rows // side * block_columns + cols // side
+        graphs = []
+        for priced in (True, False):
+            sources, targets, weights = [], [], []
+            for move, (step_row, step_col) in enumerate(STEPS.tolist()):
+                open_ = np.isfinite(costs[move])
+                price = np.where(open_, costs[move], 0.0) if priced else open_.astype(float)
+                total = np.bincount(block.ravel(), price.ravel(), minlength=count)
+                moves = np.bincount(block.ravel(), open_.ravel(), minlength=count)
+                target_rows, target_cols = rows + step_row, cols + step_col
+                # an open move is inside the map: its target's block is well defined
+                target_block = np.where(
+                    open_,
+                    np.clip(target_rows, 0, height - 1) // side * block_columns
+                    + np.clip(target_cols, 0, width - 1) // side,
+                    -1,
+                )
+                crossing = open_ & (target_block != block)
+                source, target = block[crossing], target_block[crossing]
+                pairs = np.unique(np.stack([source, target], 1), axis=0)
+                mean = total[pairs[:, 0]] / np.maximum(moves[pairs[:, 0]], 1)
+                sources.append(pairs[:, 0])
+                targets.append(pairs[:, 1])
+                weights.append(side * mean)
+            source, target = np.concatenate(sources), np.concatenate(targets)
+            # reversed: Dijkstra from a goal's block gives the distances *to* it
+            graphs.append(
+                csr_matrix((np.concatenate(weights), (target, source)), shape=(count, count))
+            )
+        priced, plain = (dijkstra(graph, indices=goal_blocks) for graph in graphs)
+        premiums = np.where(np.isfinite(priced) & np.isfinite(plain), priced - plain, 0.0)
+        index = {block: row for row, block in enumerate(goal_blocks.tolist())}
+        return self._steps, index, np.maximum(premiums, 0.0).astype(np.float32)

@@ -106,11 +106,14 @@ def learned_decentralized(series: Series) -> bool:
 
 
 def guided(series: Series) -> bool:
-    """A planner ranking by distances under global traffic prices (``traffic_weight``, not
-    ``traffic_local``): its robots decide each for itself, from prices that read every robot's
-    cell and step."""
+    """A planner ranking by distances under global traffic prices (``traffic_weight``, neither
+    ``traffic_local`` nor ``traffic_window``): its robots decide each for itself, from prices
+    that read every robot's cell and step."""
     words = series.execution.split(", ")
-    return any(w.startswith("traffic x") and not w.endswith(" local") for w in words)
+    return any(
+        w.startswith("traffic x") and not w.endswith(" local") and " window " not in w
+        for w in words
+    )
 
 
 def best_of(
