@@ -107,11 +107,14 @@ def learned_decentralized(series: Series) -> bool:
 
 def guided(series: Series) -> bool:
     """A planner ranking by distances under global traffic prices (``traffic_weight``, neither
-    ``traffic_local`` nor ``traffic_window``): its robots decide each for itself, from prices
-    that read every robot's cell and step."""
+    ``traffic_local`` nor a ``traffic_window`` alone; a window's ``traffic_blocks`` read the
+    floor's counts): its robots decide each for itself, from prices that read every robot's
+    cell and step."""
     words = series.execution.split(", ")
     return any(
-        w.startswith("traffic x") and not w.endswith(" local") and " window " not in w
+        w.startswith("traffic x")
+        and not w.endswith(" local")
+        and (" window " not in w or " blocks " in w)
         for w in words
     )
 
