@@ -104,9 +104,9 @@ class TrafficGuidance:
         self.fields = fields
         self._windows: tuple[int, np.ndarray] | None = None  # (step, B x N x S x S) priced
         self.blocks = int(blocks)
-        self._coarse: list[tuple[int, dict[int, int], np.ndarray] | None] = [None] * len(
+        self._coarse: list[tuple[int, np.ndarray, np.ndarray] | None] = [None] * len(
             self.obstacles
-        )  # per case: (step, goal block -> row, premiums goal blocks x blocks)
+        )  # per case: (step, each block's row of premiums or -1, premiums goal blocks x blocks)
         batch, height, width = self.obstacles.shape
         self.occupancy = np.zeros((batch, height, width))  # global: the averages themselves
         self.flow = np.zeros((batch, 4, height, width))  # robots leaving each cell each way
@@ -326,7 +326,7 @@ class TrafficGuidance:
                 )
         values = np.where(fixed, static, np.inf).reshape(-1, size, size)
         prices = prices.reshape(-1, 4, size, size)
-        fixed = np.broadcast_to(fixed, static.shape).reshape(-1, size, size).copy()
+        fixed = fixed.reshape(-1, size, size)
         # Fast sweeping: each round relaxes every window row by row from the south rim up, from
         # the north down, then column by column from each side, so a way home crosses the
         # window in one pass instead of one cell a sweep. A window settles once a round
@@ -376,19 +376,18 @@ class TrafficGuidance:
         if (
             held is None
             or self._steps - held[0] >= REFRESH_STEPS
-            or not set(np.unique(goal_blocks).tolist()) <= held[1].keys()
+            or (held[1][goal_blocks] < 0).any()
         ):
             held = self._coarse[case] = self._block_premiums(case, np.unique(goal_blocks))
-        _, index, premiums = held
-        row_of = np.array([index[block] for block in goal_blocks.tolist()], dtype=np.int64)
+        _, row_of, premiums = held
         cells = rows[:, :, None] // side * block_columns + cols[:, None, :] // side
-        return premiums[row_of[:, None, None], cells]
+        return premiums[row_of[goal_blocks][:, None, None], cells]
 
     def _block_premiums(self, case: int, goal_blocks: np.ndarray):
-        """(step, goal block -> row, premiums ``goal blocks x blocks``) for ``case``: Dijkstra
-        over the graph of ``blocks x blocks`` squares, a move between neighbouring squares
-        priced at the side times the mean price of that move out of the first square's
-        cells, against the same graph at price 1."""
+        """(step, each block's row of premiums or -1, premiums ``goal blocks x blocks``) for
+        ``case``: Dijkstra over the graph of ``blocks x blocks`` squares, a move between
+        neighbouring squares priced at the side times the mean price of that move out of the
+        first square's cells, against the same graph at price 1 (the side)."""
         side = self.blocks
         height, width = self.obstacles.shape[1:]
         block_rows, block_columns = -(-height // side), -(-width // side)
@@ -396,35 +395,33 @@ class TrafficGuidance:
         costs = self.costs(case)  # 4 x H x W
         rows, cols = np.indices((height, width))
         block = rows // side * block_columns + cols // side
-        graphs = []
-        for priced in (True, False):
-            sources, targets, weights = [], [], []
-            for move, (step_row, step_col) in enumerate(STEPS.tolist()):
-                open_ = np.isfinite(costs[move])
-                price = np.where(open_, costs[move], 0.0) if priced else open_.astype(float)
-                total = np.bincount(block.ravel(), price.ravel(), minlength=count)
-                moves = np.bincount(block.ravel(), open_.ravel(), minlength=count)
-                target_rows, target_cols = rows + step_row, cols + step_col
-                # an open move is inside the map: its target's block is well defined
-                target_block = np.where(
-                    open_,
-                    np.clip(target_rows, 0, height - 1) // side * block_columns
-                    + np.clip(target_cols, 0, width - 1) // side,
-                    -1,
-                )
-                crossing = open_ & (target_block != block)
-                source, target = block[crossing], target_block[crossing]
-                pairs = np.unique(np.stack([source, target], 1), axis=0)
-                mean = total[pairs[:, 0]] / np.maximum(moves[pairs[:, 0]], 1)
-                sources.append(pairs[:, 0])
-                targets.append(pairs[:, 1])
-                weights.append(side * mean)
-            source, target = np.concatenate(sources), np.concatenate(targets)
-            # reversed: Dijkstra from a goal's block gives the distances *to* it
-            graphs.append(
-                csr_matrix((np.concatenate(weights), (target, source)), shape=(count, count))
+        sources, targets, weights = [], [], []
+        for move, (step_row, step_col) in enumerate(STEPS.tolist()):
+            open_ = np.isfinite(costs[move])
+            total = np.bincount(block.ravel(), np.where(open_, costs[move], 0.0).ravel(), count)
+            moves = np.bincount(block.ravel(), open_.ravel(), minlength=count)
+            # an open move is inside the map: its target's block is well defined
+            target_block = np.where(
+                open_,
+                np.clip(rows + step_row, 0, height - 1) // side * block_columns
+                + np.clip(cols + step_col, 0, width - 1) // side,
+                -1,
             )
-        priced, plain = (dijkstra(graph, indices=goal_blocks) for graph in graphs)
-        premiums = np.where(np.isfinite(priced) & np.isfinite(plain), priced - plain, 0.0)
-        index = {block: row for row, block in enumerate(goal_blocks.tolist())}
-        return self._steps, index, np.maximum(premiums, 0.0).astype(np.float32)
+            crossing = open_ & (target_block != block)
+            pairs = np.unique(np.stack([block[crossing], target_block[crossing]], 1), axis=0)
+            sources.append(pairs[:, 0])
+            targets.append(pairs[:, 1])
+            weights.append(side * total[pairs[:, 0]] / np.maximum(moves[pairs[:, 0]], 1))
+        source, target = np.concatenate(sources), np.concatenate(targets)
+        priced = np.concatenate(weights)
+        distances = []
+        for weight in (priced, np.full(len(priced), float(side))):
+            # reversed: Dijkstra from a goal's block gives the distances *to* it
+            graph = csr_matrix((weight, (target, source)), shape=(count, count))
+            distances.append(dijkstra(graph, indices=goal_blocks))
+        priced, plain = distances
+        reached = np.isfinite(priced) & np.isfinite(plain)
+        premiums = np.where(reached, priced - np.where(reached, plain, 0.0), 0.0)
+        row_of = np.full(count, -1, dtype=np.int64)
+        row_of[goal_blocks] = np.arange(len(goal_blocks))
+        return self._steps, row_of, np.maximum(premiums, 0.0).astype(np.float32)
