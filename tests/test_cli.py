@@ -135,6 +135,7 @@ def test_evaluate_with_li_protocol_and_an_execution(tmp_path, smoke_dataset):
         "traffic_local": False,
         "traffic_window": 0,
         "traffic_blocks": 0,
+        "highway_weight": 0.0,
     }
     assert summary["success_rate"] == summary["success_rate_latched"]
     header = (out / "results.csv").read_text().splitlines()[0].split(",")

@@ -18,3 +18,4 @@ traffic_weight: null   # w >= 0: rank by distances under traffic prices (crowds,
 traffic_local: null    # true (with traffic_weight): the prices of what the robot's communication component knows
 traffic_window: null   # r > 0 (with traffic_weight): each robot prices only the (2r+1)^2 window around it (scales to 10,000 robots)
 traffic_blocks: null   # k > 0 (with traffic_window): beyond the window, prices of k x k blocks (the floor's counts, global)
+highway_weight: null   # p >= 0: a move against its lane's direction costs p more (crisscross highways, known offline)

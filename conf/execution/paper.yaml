@@ -18,3 +18,4 @@ traffic_weight: 0.0
 traffic_local: false
 traffic_window: 0
 traffic_blocks: 0
+highway_weight: 0.0

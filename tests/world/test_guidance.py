@@ -186,3 +186,76 @@ def test_blocks_price_a_crowd_beyond_the_window():
         Execution(shield="pibt", traffic_weight=4, traffic_blocks=2)
     with pytest.raises(ValueError, match="blocks"):
         TrafficGuidance(obstacles, 2.0, blocks=3)
+
+
+def test_highways_alternate_over_the_lanes_and_skip_rows_of_shelves():
+    from tokf.world.guidance import highway_against
+
+    north, west, south, east = range(4)
+    # rows 0 and 2 are aisles; row 1 is shelves crossed by one-cell vertical aisles only
+    obstacles = np.array(
+        [
+            [0, 0, 0, 0, 0, 0, 0],
+            [1, 0, 1, 1, 0, 1, 1],
+            [0, 0, 0, 0, 0, 0, 0],
+        ],
+        dtype=bool,
+    )
+    against = highway_against(obstacles)
+    assert against[west, 0].all() and not against[east, 0].any()  # lane 0 runs east
+    assert against[east, 2].all() and not against[west, 2].any()  # lane 1 runs west
+    assert not against[[west, east], 1].any()  # shelves: no lane, either way at one price
+    # the column lanes: columns 1 and 4 (the vertical aisles) and every column whose free
+    # cells mostly have a free neighbour in it (all but the shelves' 0, 2, 3, 5, 6)
+    assert against[north, :, 1].all() and not against[south, :, 1].any()  # first: south
+    assert against[south, :, 4].all() and not against[north, :, 4].any()  # second: north
+    assert not against[[north, south]][:, :, [0, 2, 3, 5, 6]].any()
+
+
+def test_highways_price_a_way_against_the_lane_over_the_one_with_it():
+    from tokf.rollout.execution import Execution
+
+    # an open floor of two rows: row 0 runs east, row 1 west; columns alternate too (column 0
+    # south, 1 north, ..., 9 north). From (1, 0) to (1, 9) along row 1 is 9 moves against it
+    # (9 x 3); up column 0 against it (3), east along row 0 (9), down column 9 against it (3):
+    # 15, the cheapest
+    obstacles = np.zeros((1, 2, 10), dtype=bool)
+    goals = np.array([[[1, 9]]])
+    guidance = TrafficGuidance(obstacles, 0.0, highways=2.0)
+    plain = TrafficGuidance(obstacles, 0.0)
+    start = (np.array([[[1]]]), np.array([[[0]]]))
+    assert plain.at(goals, *start)[0, 0, 0] == pytest.approx(9.0)
+    assert guidance.at(goals, *start)[0, 0, 0] == pytest.approx(3 + 9 + 3)
+    # from (0, 8): east with row 0, then down column 9 against it; or down column 8 with it,
+    # then east against row 1: 4 either way
+    assert guidance.at(goals, np.array([[[0]]]), np.array([[[8]]]))[0, 0, 0] == pytest.approx(4)
+    label = Execution(shield="pibt", traffic_window=8, highway_weight=2).label()
+    assert "highways x2 window 8" in label and "traffic x" not in label
+    assert "traffic x4 highways x2" in Execution(
+        shield="pibt", traffic_weight=4, highway_weight=2
+    ).label()
+    with pytest.raises(ValueError, match="highway_weight"):
+        Execution(highway_weight=-1)
+    with pytest.raises(ValueError, match="highway"):
+        TrafficGuidance(obstacles, 0.0, highways=-1.0)
+
+
+def test_a_rollout_under_highways_is_valid_and_changes_moves():
+    from support import random_cases
+
+    from tokf.rollout.execution import Execution
+    from tokf.rollout.pibt import PibtPolicy
+    from tokf.rollout.rollout import rollout
+    from tokf.world import check_paths
+
+    obstacles, starts, goals = random_cases(batch=2, num_agents=12, size=10, seed=3)
+    runs = {}
+    for highways, window in ((0.0, 0), (2.0, 0), (2.0, 3)):
+        execution = Execution(shield="pibt", highway_weight=highways, traffic_window=window)
+        runs[highways, window] = rollout(
+            PibtPolicy(execution), obstacles, starts, goals, np.array([60, 60])
+        )
+        for case, outcome in enumerate(runs[highways, window]):
+            assert not check_paths(obstacles[case], starts[case], None, outcome.paths)
+    for guided in ((2.0, 0), (2.0, 3)):
+        assert any(not np.array_equal(a.paths, b.paths) for a, b in zip(runs[0.0, 0], runs[guided]))

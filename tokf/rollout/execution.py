@@ -60,6 +60,11 @@ way to word it. The settings:
   LoRR's large floors; ``traffic_blocks`` (k) prices the way beyond the window's rim too, over
   the floor's k x k blocks (their counts global, as a floor would broadcast them). Swap, make
   way and the repair keep the BFS distances.
+- ``highway_weight`` (p >= 0): guidance known offline with the map, alone or with the traffic
+  prices: a move against its lane's direction costs ``p`` more
+  (:func:`tokf.world.guidance.highway_against`: the map's aisles run one way each,
+  alternating, "crisscross"), so opposite flows keep to alternate aisles instead of meeting
+  head on. With ``traffic_window`` each robot reads them in its window.
 
 :class:`ScoredPolicy` is the base of every policy that scores actions (learned ones, and the
 PIBT baseline of :mod:`tokf.rollout.pibt`): it only has to say ``_scores(positions)``. In
@@ -119,6 +124,7 @@ class Execution:
     traffic_local: bool = False
     traffic_window: int = 0
     traffic_blocks: int = 0
+    highway_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if self.action_selection not in ACTION_SELECTIONS:
@@ -162,12 +168,16 @@ class Execution:
             raise ValueError(f"progress_priority must be >= 0, got {self.progress_priority}")
         if not self.traffic_weight >= 0:
             raise ValueError(f"traffic_weight must be >= 0, got {self.traffic_weight}")
+        if not self.highway_weight >= 0:
+            raise ValueError(f"highway_weight must be >= 0, got {self.highway_weight}")
         if self.traffic_local and not self.traffic_weight:
             raise ValueError("traffic_local is an option of traffic_weight (w > 0): set it")
         if self.traffic_window < 0 or int(self.traffic_window) != self.traffic_window:
             raise ValueError(f"traffic_window must be a radius >= 0, got {self.traffic_window}")
-        if self.traffic_window and not self.traffic_weight:
-            raise ValueError("traffic_window is an option of traffic_weight (w > 0): set it")
+        if self.traffic_window and not self.guided:
+            raise ValueError(
+                "traffic_window is an option of traffic_weight or highway_weight (> 0): set one"
+            )
         if self.traffic_blocks < 0 or int(self.traffic_blocks) != self.traffic_blocks:
             raise ValueError(f"traffic_blocks must be a side >= 0, got {self.traffic_blocks}")
         if self.traffic_blocks and not self.traffic_window:
@@ -180,6 +190,11 @@ class Execution:
             raise ValueError(
                 f"progress_priority is an option of shield='pibt', got shield={self.shield!r}"
             )
+
+    @property
+    def guided(self) -> bool:
+        """Rankings read distances under guidance: traffic prices, highways or both."""
+        return bool(self.traffic_weight or self.highway_weight)
 
     @property
     def greedy_when_stuck(self) -> bool:
@@ -216,13 +231,16 @@ class Execution:
             parts.append(f"repair {self.repair_after}")
         if self.progress_priority:
             parts.append(f"progress priority x{self.progress_priority:g}")
-        if self.traffic_weight:
+        if self.guided:
             reach = " local" if self.traffic_local else ""
             if self.traffic_window:
                 reach = f" window {self.traffic_window}"
             if self.traffic_blocks:
                 reach += f" blocks {self.traffic_blocks}"
-            parts.append(f"traffic x{self.traffic_weight:g}{reach}")
+            prices = [f"traffic x{self.traffic_weight:g}"] if self.traffic_weight else []
+            if self.highway_weight:
+                prices.append(f"highways x{self.highway_weight:g}")
+            parts.append(" ".join(prices) + reach)
         return ", ".join(parts)
 
     def columns(self) -> dict:
@@ -327,7 +345,7 @@ class ScoredPolicy(BatchAxisPolicy):
             or execution.distance_weight > 0
             or execution.repair_after > 0
             or execution.progress_priority > 0
-            or execution.traffic_weight > 0
+            or execution.guided
         )
         if self._reads_fields() or needed:
             self.fields = GoalFields(obstacles, goals)
@@ -351,8 +369,9 @@ class ScoredPolicy(BatchAxisPolicy):
                 window=execution.traffic_window,
                 fields=self.fields,
                 blocks=execution.traffic_blocks,
+                highways=execution.highway_weight,
             )
-            if execution.traffic_weight
+            if execution.guided
             else None
         )
         self._repair = (

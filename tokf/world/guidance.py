@@ -34,6 +34,11 @@ How far the search looks:
   goals: the guidance of 10,000 robots on LoRR's large floors. A relaxation over every window
   at once (fast sweeping, vectorized), the rim's distances from the BFS fields' store
   (:class:`tokf.world.fields.GoalFields`).
+- ``highways=p``: a static part of the prices, a guidance graph read off the map's aisle
+  structure (:func:`highway_against`, "crisscross" highways): a move against its lane's
+  direction costs ``p`` more, so opposite flows keep to alternate aisles instead of meeting
+  head on in one-cell-wide ones (Li et al.'s RHCR highways; Zhang et al., IJCAI 2024, on
+  guidance graphs for PIBT). Known offline with the map: it adds no communication.
 - ``blocks=k`` (with a window): beyond the rim, too, the way home is priced, coarsely: over the
   graph of the floor's ``k x k`` blocks, a move between neighbouring blocks costing ``k`` times
   the mean price of that move out of the first block's cells. A rim cell's distance is its BFS
@@ -65,13 +70,42 @@ STEPS = np.array([[-1, 0], [0, -1], [1, 0], [0, 1]], dtype=np.int64)
 BACK = np.array([2, 3, 0, 1])
 
 
+def highway_against(obstacles: np.ndarray) -> np.ndarray:
+    """``4 x H x W`` bool: the moves (:data:`STEPS`' order) out of each cell that go against
+    its lane, for one map (``H x W``).
+
+    A row is a lane when most of its free cells have a free neighbour in the row (a warehouse's
+    aisles, every row of an open floor; not a row of shelves that only vertical aisles cross),
+    and likewise a column. Lanes alternate: the first row lane from the north runs east, the next
+    west, and so on; the first column lane from the west runs south, the next north. Moves
+    along a cell that lies in no lane go either way at one price."""
+    free = ~np.asarray(obstacles, dtype=bool)
+    against = np.zeros((4, *free.shape), dtype=bool)
+    for axis, (forward, backward) in ((1, (3, 1)), (0, (2, 0))):  # rows: east/west; columns
+        lines = free if axis == 1 else free.T
+        along = np.zeros_like(lines)
+        along[:, 1:] |= lines[:, 1:] & lines[:, :-1]
+        along[:, :-1] |= lines[:, :-1] & lines[:, 1:]
+        lane = 2 * along.sum(1) > np.maximum(lines.sum(1), 1)
+        rank = np.cumsum(lane) - 1
+        reverse = lane & (rank % 2 == 1)  # odd lanes run west (rows) or north (columns)
+        ahead = (lane & ~reverse)[:, None] & lines
+        behind = reverse[:, None] & lines
+        if axis == 0:
+            ahead, behind = ahead.T, behind.T
+        against[backward] |= ahead  # on a lane running east, a move west is against it
+        against[forward] |= behind
+    return against
+
+
 class TrafficGuidance:
     """Distances to the goals under traffic prices (the module's docstring) for ``B`` cases.
 
     ``obstacles`` ``B x H x W``; ``weight`` the ``w`` of the prices (0: the BFS distances);
     ``local``: each robot prices the floor from what its communication component knows;
     ``window`` > 0: each robot prices only the window of that radius around it, its rim's
-    distances read from ``fields`` (the robots' BFS fields). :meth:`observe` takes each step's
+    distances read from ``fields`` (the robots' BFS fields); ``highways`` the static price of a
+    move against its lane (:func:`highway_against`). :meth:`observe` takes each step's
     positions; :meth:`at` reads distances."""
 
     def __init__(
@@ -83,9 +117,12 @@ class TrafficGuidance:
         window: int = 0,
         fields: GoalFields | None = None,
         blocks: int = 0,
+        highways: float = 0.0,
     ) -> None:
         if not weight >= 0:
             raise ValueError(f"traffic weight must be >= 0, got {weight}")
+        if not highways >= 0:
+            raise ValueError(f"highway weight must be >= 0, got {highways}")
         if window < 0 or int(window) != window:
             raise ValueError(f"traffic window must be a radius >= 0 (0: the map), got {window}")
         if window and local:
@@ -98,6 +135,12 @@ class TrafficGuidance:
             )
         self.obstacles = np.asarray(obstacles, dtype=bool)
         self.weight = float(weight)
+        self.highways = float(highways)
+        self._static = (  # B x 4 x H x W: what the guidance graph adds to each move
+            np.stack([highways * highway_against(grid) for grid in self.obstacles])
+            if highways
+            else None
+        )
         self.local = bool(local)
         self.comm_radius = float(comm_radius)
         self.window = int(window)
@@ -160,6 +203,7 @@ class TrafficGuidance:
         cases = np.asarray(cases, dtype=np.int64)
         self.obstacles = self.obstacles[cases]
         self.occupancy, self.flow = self.occupancy[cases], self.flow[cases]
+        self._static = None if self._static is None else self._static[cases]
         self._previous = None if self._previous is None else self._previous[cases]
         self._history = None if self._history is None else self._history[cases]
         for name in ("_component", "_graphs", "_tables", "_coarse"):
@@ -169,7 +213,7 @@ class TrafficGuidance:
     def costs(self, case: int, occupancy=None, flow=None) -> np.ndarray:
         """``4 x H x W``: the price of each move out of each cell (``inf`` where it leaves the
         map or enters an obstacle), from ``occupancy`` and ``flow`` (default: the global
-        averages of ``case``)."""
+        averages of ``case``) and the highways."""
         occupancy = self.occupancy[case] if occupancy is None else occupancy
         flow = self.flow[case] if flow is None else flow
         free = ~self.obstacles[case]
@@ -181,6 +225,8 @@ class TrafficGuidance:
         # the flow the other way: robots leaving the target cell back towards this one
         opposite = np.stack([flow[BACK[m]][r[m], c[m]] for m in range(4)])
         price = 1.0 + self.weight * (occupancy[r, c] + opposite)
+        if self._static is not None:
+            price = price + self._static[case]
         return np.where(open_, price, np.inf)
 
     def _graph(self, case: int, price: np.ndarray) -> csr_matrix:
@@ -325,14 +371,14 @@ class TrafficGuidance:
                     rim & (static[case] > 0), static[case] + premium, static[case]
                 )
         values = np.where(fixed, static, np.inf).reshape(-1, size, size)
-        prices = prices.reshape(-1, 4, size, size)
-        fixed = fixed.reshape(-1, size, size)
+        # a pinned cell keeps its value: no move out of it is priced, so no relaxation lowers it
+        prices = np.where(fixed[:, :, None], np.inf, prices).reshape(-1, 4, size, size)
         # Fast sweeping: each round relaxes every window row by row from the south rim up, from
         # the north down, then column by column from each side, so a way home crosses the
         # window in one pass instead of one cell a sweep. A window settles once a round
         # changes none of its cells (most do in two or three); the settled are dropped.
         active = np.arange(len(values))
-        current, held, pinned = values, prices, fixed
+        current, held = values, prices
         inner = range(1, size - 1)
         passes = (  # (move, the order its rows or columns are relaxed in, along rows?)
             (2, inner[::-1], True),  # stepping south: from the rows nearer the south rim
@@ -347,16 +393,15 @@ class TrafficGuidance:
                 # a column pass is a row pass of the transposed windows (views: writes go through)
                 axes = (0, 1, 2) if along_rows else (0, 2, 1)
                 value, price = current.transpose(axes), held[:, move].transpose(axes)
-                kept = pinned.transpose(axes)
                 for line in lines:
-                    candidate = np.minimum(value[:, line], price[:, line] + value[:, line + step])
-                    value[:, line] = np.where(kept[:, line], value[:, line], candidate)
+                    row = value[:, line]
+                    np.minimum(row, price[:, line] + value[:, line + step], out=row)
             changed = (current != before).any((1, 2))
             values[active] = current
             if not changed.any():
                 break
             if not changed.all():
-                active, held, pinned = active[changed], held[changed], pinned[changed]
+                active, held = active[changed], held[changed]
                 current = current[changed]
         # unsettled cells (a way longer than the sweeps) keep the BFS distance
         values = np.where(np.isinf(values), static.reshape(values.shape), values)
