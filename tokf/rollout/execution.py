@@ -174,7 +174,7 @@ class Execution:
             raise ValueError("traffic_local is an option of traffic_weight (w > 0): set it")
         if self.traffic_window < 0 or int(self.traffic_window) != self.traffic_window:
             raise ValueError(f"traffic_window must be a radius >= 0, got {self.traffic_window}")
-        if self.traffic_window and not self.guided:
+        if self.traffic_window and not self.uses_guidance:
             raise ValueError(
                 "traffic_window is an option of traffic_weight or highway_weight (> 0): set one"
             )
@@ -192,7 +192,7 @@ class Execution:
             )
 
     @property
-    def guided(self) -> bool:
+    def uses_guidance(self) -> bool:
         """Rankings read distances under guidance: traffic prices, highways or both."""
         return bool(self.traffic_weight or self.highway_weight)
 
@@ -231,7 +231,7 @@ class Execution:
             parts.append(f"repair {self.repair_after}")
         if self.progress_priority:
             parts.append(f"progress priority x{self.progress_priority:g}")
-        if self.guided:
+        if self.uses_guidance:
             reach = " local" if self.traffic_local else ""
             if self.traffic_window:
                 reach = f" window {self.traffic_window}"
@@ -345,7 +345,7 @@ class ScoredPolicy(BatchAxisPolicy):
             or execution.distance_weight > 0
             or execution.repair_after > 0
             or execution.progress_priority > 0
-            or execution.guided
+            or execution.uses_guidance
         )
         if self._reads_fields() or needed:
             self.fields = GoalFields(obstacles, goals)
@@ -371,7 +371,7 @@ class ScoredPolicy(BatchAxisPolicy):
                 blocks=execution.traffic_blocks,
                 highways=execution.highway_weight,
             )
-            if execution.guided
+            if execution.uses_guidance
             else None
         )
         self._repair = (

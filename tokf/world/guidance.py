@@ -360,7 +360,6 @@ class TrafficGuidance:
             prices[case] = costs[:, rows[case][:, :, None], cols[case][:, None, :]].transpose(
                 1, 0, 2, 3
             )
-        prices[~(on_rows[..., :, None] & on_cols[..., None, :])[:, :, None].repeat(4, 2)] = np.inf
         rim = np.zeros((size, size), dtype=bool)
         rim[[0, -1]] = rim[:, [0, -1]] = True
         fixed = rim | (static == 0)  # B x N x S x S: the rim and the goal
@@ -371,8 +370,11 @@ class TrafficGuidance:
                     rim & (static[case] > 0), static[case] + premium, static[case]
                 )
         values = np.where(fixed, static, np.inf).reshape(-1, size, size)
-        # a pinned cell keeps its value: no move out of it is priced, so no relaxation lowers it
-        prices = np.where(fixed[:, :, None], np.inf, prices).reshape(-1, 4, size, size)
+        # No move out of a cell off the map, nor out of a pinned one (so no relaxation lowers
+        # it): one masked write, in place
+        off_map = ~(on_rows[..., :, None] & on_cols[..., None, :])
+        np.copyto(prices, np.inf, where=(off_map | fixed)[:, :, None])
+        prices = prices.reshape(-1, 4, size, size)
         # Fast sweeping: each round relaxes every window row by row from the south rim up, from
         # the north down, then column by column from each side, so a way home crosses the
         # window in one pass instead of one cell a sweep. A window settles once a round
